@@ -48,6 +48,8 @@ pub enum Command {
     Scan(commands::scan::ScanArgs),
     /// Write the bundled sample logs (simulated scenarios with known truth) in every format.
     Samples(commands::samples::SamplesArgs),
+    /// Query scan outputs with SQL: tables `events`, `logs` and `frames`.
+    Sql(commands::sql::SqlArgs),
 }
 
 #[cfg(test)]

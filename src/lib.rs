@@ -29,3 +29,4 @@ pub mod ingest;
 pub mod mlcp;
 pub mod scan;
 pub mod sim;
+pub mod sql;

@@ -7,6 +7,7 @@ pub mod generate;
 pub mod inspect;
 pub mod samples;
 pub mod scan;
+pub mod sql;
 pub mod train;
 
 use crate::cli::{Cli, Command};
@@ -89,5 +90,6 @@ pub fn dispatch(ctx: &Ctx, command: &Command) -> anyhow::Result<Outcome> {
         Command::Eval(a) => eval::run(ctx, a),
         Command::Scan(a) => scan::run(ctx, a),
         Command::Samples(a) => samples::run(ctx, a),
+        Command::Sql(a) => sql::run(ctx, a),
     }
 }
