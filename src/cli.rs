@@ -48,6 +48,8 @@ pub enum Command {
     Scan(commands::scan::ScanArgs),
     /// Write the bundled sample logs (simulated scenarios with known truth) in every format.
     Samples(commands::samples::SamplesArgs),
+    /// Ask what happened around one moment of a log: timeline, alert, fault, counterfactuals.
+    Query(commands::query::QueryArgs),
 }
 
 #[cfg(test)]

@@ -153,6 +153,11 @@ impl<'a, 'c> PairView<'a, 'c> {
         })
     }
 
+    /// The unit vector along the road axis (x, y).
+    pub fn axis(&self) -> (f64, f64) {
+        (self.ux, self.uy)
+    }
+
     /// The common time range of both tracks.
     pub fn overlap(&self) -> Option<(f64, f64)> {
         let (a0, a1) = self.a.time_range();

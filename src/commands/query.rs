@@ -1,0 +1,148 @@
+//! `mlcp-audit query`: what happened around one moment of one log — the timeline of the actors
+//! around the ego, the MLCP score and when an alert fired, the fault decision, and two
+//! counterfactuals (kinematic estimates); console text, `--json`, `--plot`.
+
+use super::{Ctx, Outcome};
+use crate::fault::FaultConfig;
+use crate::ingest::{read_log, ReadOptions};
+use crate::mlcp::{default_model_path, Mlcp, MODEL_ENV};
+use crate::query::plot::write_plot;
+use crate::query::render::render;
+use crate::query::{query, QuerySettings, Selection};
+use crate::scan::MlcpScorer;
+use anyhow::Context;
+use std::path::PathBuf;
+
+/// Arguments of `mlcp-audit query`.
+///
+/// Choose the moment with exactly one of --at, --collision, --event. Events are numbered as
+/// `scan` lists them for this log (the `event` column of the scan report). Exit code 0: nothing
+/// found in the window; 3: a collision or an alert in the window.
+#[derive(Debug, clap::Args)]
+#[command(group(clap::ArgGroup::new("moment").required(true).args(["at", "collision", "event"])))]
+pub struct QueryArgs {
+    /// The log (MCAP, highD tracks CSV, canonical CSV/Parquet).
+    pub log: PathBuf,
+    /// The moment: seconds since the log's first sample.
+    #[arg(long, value_name = "T")]
+    pub at: Option<f64>,
+    /// The moment: the Nth detected collision (from 1, in time order).
+    #[arg(long, value_name = "N")]
+    pub collision: Option<usize>,
+    /// The moment: event N of the log's scan (from 1, as `scan` numbers them).
+    #[arg(long, value_name = "N")]
+    pub event: Option<usize>,
+    /// Seconds of timeline before the moment.
+    #[arg(long, default_value_t = 5.0, value_name = "S")]
+    pub before: f64,
+    /// Seconds of timeline after the moment.
+    #[arg(long, default_value_t = 1.0, value_name = "S")]
+    pub after: f64,
+    /// Only this actor (default: every actor near the ego; the collision partner first).
+    #[arg(long, value_name = "ID")]
+    pub actor: Option<u64>,
+    /// The actor whose point of view (default: the log's ego).
+    #[arg(long, value_name = "ID")]
+    pub ego: Option<u64>,
+    /// The MLCP model file (default: the bundled model, or $MLCP_AUDIT_MODEL).
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// Alert threshold on the model's score in [0, 1] (default: the model's calibrated one).
+    #[arg(long, value_name = "P")]
+    pub threshold: Option<f64>,
+    /// Print the answer as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Also draw score, gap and TTC over a bird's-eye view to FILE.png or FILE.svg.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Counterfactual braking deceleration, m/s² (default: a_min_brake of the fault config, 4).
+    #[arg(long, value_name = "A")]
+    pub brake_decel: Option<f64>,
+    /// Counterfactual reaction delay after the alert, s (default: the response time ρ, 0.5).
+    #[arg(long, value_name = "S")]
+    pub brake_delay: Option<f64>,
+    /// Skip both counterfactuals.
+    #[arg(long)]
+    pub no_counterfactual: bool,
+    /// Seed of the counterfactual perturbation search.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Fault-rule parameters (TOML; see configs/fault.toml).
+    #[arg(long, value_name = "FILE")]
+    pub fault_config: Option<PathBuf>,
+}
+
+fn selection(args: &QueryArgs) -> anyhow::Result<Selection> {
+    match (args.at, args.collision, args.event) {
+        (Some(t), None, None) => Ok(Selection::At(t)),
+        (None, Some(n), None) => Ok(Selection::Collision(n)),
+        (None, None, Some(n)) => Ok(Selection::Event(n)),
+        _ => anyhow::bail!("choose the moment with exactly one of --at, --collision, --event"),
+    }
+}
+
+fn load_model(path: Option<&PathBuf>) -> anyhow::Result<Mlcp> {
+    let path = match path {
+        Some(p) => p.clone(),
+        None => {
+            let p = default_model_path();
+            anyhow::ensure!(
+                p.exists(),
+                "no model given and the default model {} does not exist: pass --model FILE or set {MODEL_ENV}",
+                p.display()
+            );
+            p
+        }
+    };
+    Mlcp::load(&path).with_context(|| format!("loading --model {}", path.display()))
+}
+
+pub fn run(ctx: &Ctx, args: &QueryArgs) -> anyhow::Result<Outcome> {
+    let fault = match &args.fault_config {
+        Some(p) => FaultConfig::load(p)?,
+        None => FaultConfig::default(),
+    };
+    let mut s = QuerySettings::new(selection(args)?, fault);
+    s.before_s = args.before;
+    s.after_s = args.after;
+    s.actor = args.actor;
+    s.ego = args.ego;
+    s.scan.threshold = args.threshold;
+    s.brake_decel_mps2 = args.brake_decel.unwrap_or(s.brake_decel_mps2);
+    s.brake_delay_s = args.brake_delay.unwrap_or(s.brake_delay_s);
+    s.counterfactuals = !args.no_counterfactual;
+    s.seed = args.seed;
+    s.validate()?;
+    if let Some(p) = &args.plot {
+        let ext = p
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        anyhow::ensure!(
+            matches!(ext.as_deref(), Some("png" | "svg")),
+            "--plot {}: the file name must end in .png or .svg",
+            p.display()
+        );
+    }
+    let scorer = MlcpScorer::new(load_model(args.model.as_ref())?);
+    let opts = ReadOptions {
+        ego_id: args.ego,
+        ..ReadOptions::default()
+    };
+    let log = read_log(&args.log, &opts).context("reading the log")?;
+    let report = query(&log.frame, &args.log.display().to_string(), &scorer, &s)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", render(&report));
+    }
+    if let Some(p) = &args.plot {
+        write_plot(&report, p)?;
+        ctx.note(format!("plot in {}", p.display()));
+    }
+    Ok(Outcome {
+        findings: report.collision.is_some() || !report.events.is_empty(),
+        input_errors: false,
+    })
+}

@@ -1,0 +1,210 @@
+//! Perturbations of one actor's recorded motion, in road coordinates: its lateral profile
+//! delayed (a lane change started later or earlier) and shifted across the road, and its
+//! longitudinal motion shifted and sped up or slowed down from the window start. A
+//! [`PerturbScene`] applies one to the recorded track on the counterfactual grid and measures the
+//! smallest gap to every other actor (recorded motion, extrapolated past its usable end).
+
+use super::kin::{grid, min_separation, resample, OwnedTrack};
+use crate::frame::{ActorTrack, Sample};
+use serde::Serialize;
+
+/// A change to an actor's recorded motion.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Perturbation {
+    /// The lateral profile runs this much later (s; negative = earlier).
+    pub delay_s: f64,
+    /// Shift across the road (m, + = left).
+    pub lateral_m: f64,
+    /// Speed change along the road from the window start (m/s, + = faster).
+    pub speed_mps: f64,
+    /// Shift along the road (m, + = ahead).
+    pub offset_m: f64,
+}
+
+impl Perturbation {
+    /// From the search's vector `[delay, lateral, speed, offset]`.
+    pub fn from_array(v: [f64; 4]) -> Self {
+        Perturbation {
+            delay_s: v[0],
+            lateral_m: v[1],
+            speed_mps: v[2],
+            offset_m: v[3],
+        }
+    }
+    pub fn to_array(self) -> [f64; 4] {
+        [self.delay_s, self.lateral_m, self.speed_mps, self.offset_m]
+    }
+    /// The same change scaled by `k`.
+    pub fn scaled(self, k: f64) -> Self {
+        Self::from_array(self.to_array().map(|v| v * k))
+    }
+}
+
+/// How close the perturbed actor came to the others.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Clearance {
+    /// Smallest box separation (m; negative = overlapping) and when, with whom.
+    pub separation_m: f64,
+    pub t: f64,
+    pub with: u64,
+}
+
+/// The perturbed actor, the others, the road axis and the grid.
+pub struct PerturbScene {
+    pub actor_id: u64,
+    /// The target's recorded motion up to its usable end (its recorded contact), then
+    /// extrapolated along the road, on the grid from `t0 − BASE_LEAD_S` (room for delays).
+    pub base: OwnedTrack,
+    /// Unit vector along the road.
+    pub axis: (f64, f64),
+    /// Grid span: window start to the counterfactual horizon.
+    pub t0: f64,
+    pub t1: f64,
+    pub others: Vec<OwnedTrack>,
+}
+
+/// The base track starts this long before the window (s): the largest delay searched.
+pub const BASE_LEAD_S: f64 = 3.0;
+
+impl PerturbScene {
+    /// `target` with its usable end; `others`: every other actor with its usable end.
+    pub fn new(
+        (target, usable_end): (ActorTrack, f64),
+        axis: (f64, f64),
+        (t0, t1): (f64, f64),
+        others: &[(ActorTrack, f64)],
+    ) -> Self {
+        let others = others
+            .iter()
+            .map(|(tr, end)| {
+                let mut o = OwnedTrack::new(tr.actor_id, tr.role);
+                resample(tr, (t0, t1), *end, axis, &mut o);
+                o
+            })
+            .collect();
+        let mut base = OwnedTrack::new(target.actor_id, target.role);
+        resample(&target, (t0 - BASE_LEAD_S, t1), usable_end, axis, &mut base);
+        PerturbScene {
+            actor_id: target.actor_id,
+            base,
+            axis,
+            t0,
+            t1,
+            others,
+        }
+    }
+
+    /// A buffer for [`Self::apply`].
+    pub fn buffer(&self) -> OwnedTrack {
+        OwnedTrack::new(self.base.actor_id, self.base.role)
+    }
+
+    fn state(&self, t: f64) -> Option<Sample> {
+        let (start, end) = (self.base.t.first()?, self.base.t.last()?);
+        self.base.view().at(t.clamp(*start, *end))
+    }
+
+    /// The perturbed target on the grid into `out`.
+    pub fn apply(&self, p: &Perturbation, out: &mut OwnedTrack) {
+        out.clear();
+        out.actor_id = self.base.actor_id;
+        out.role = self.base.role;
+        let Some(&start) = self.base.t.first() else {
+            return;
+        };
+        let (ux, uy) = self.axis;
+        let d = |s: &Sample| -s.x * uy + s.y * ux;
+        let vd = |s: &Sample| -s.vx * uy + s.vy * ux;
+        for t in grid(self.t0, self.t1) {
+            if t < start - 1e-9 {
+                continue;
+            }
+            let (Some(base), Some(src)) = (self.state(t), self.state(t - p.delay_s)) else {
+                continue;
+            };
+            let dd = d(&src) - d(&base) + p.lateral_m;
+            let ds = p.offset_m + p.speed_mps * (t - self.t0);
+            let dvd = vd(&src) - vd(&base);
+            let vx = base.vx + p.speed_mps * ux - dvd * uy;
+            let vy = base.vy + p.speed_mps * uy + dvd * ux;
+            let yaw = if vx.hypot(vy) > 0.5 {
+                vy.atan2(vx)
+            } else {
+                src.yaw
+            };
+            out.push(&Sample {
+                t,
+                x: base.x + ds * ux - dd * uy,
+                y: base.y + ds * uy + dd * ux,
+                yaw,
+                vx,
+                vy,
+                ..base
+            });
+        }
+    }
+
+    /// The smallest separation of the perturbed target from every other actor.
+    pub fn clearance(&self, p: &Perturbation, buf: &mut OwnedTrack) -> Clearance {
+        self.apply(p, buf);
+        let mut best = Clearance {
+            separation_m: f64::INFINITY,
+            t: self.t0,
+            with: self.actor_id,
+        };
+        for o in &self.others {
+            if let Some((s, t)) = min_separation(buf, o) {
+                if s < best.separation_m {
+                    best = Clearance {
+                        separation_m: s,
+                        t,
+                        with: o.actor_id,
+                    };
+                }
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame::Role;
+    use crate::scan::scripted::{frame, Script};
+
+    #[test]
+    fn delay_and_shifts_move_the_recorded_motion() {
+        let f = frame(
+            &[Script::new(1, 10.0, 3.5, 20.0).lane_change(1.0, 2.0, -3.5)],
+            0.05,
+            6.0,
+        );
+        let tr = f.track(1).unwrap();
+        let scene = PerturbScene::new((tr, 6.0), (1.0, 0.0), (0.0, 6.0), &[]);
+        let mut out = OwnedTrack::new(0, Role::Other);
+        let p = Perturbation {
+            delay_s: 1.0,
+            lateral_m: 0.5,
+            speed_mps: -2.0,
+            offset_m: -3.0,
+        };
+        scene.apply(&p, &mut out);
+        let at = |t: f64| out.view().at(t).unwrap();
+        // Mid-lane-change is now at 3 s instead of 2 s, half a metre further left.
+        assert!((at(3.0).y - (1.75 + 0.5)).abs() < 1e-6, "{}", at(3.0).y);
+        assert!((at(0.5).y - 4.0).abs() < 1e-9);
+        // 2 m/s slower from 0 and 3 m back: at 4 s, 11 m behind the recording.
+        assert!((at(4.0).x - (10.0 + 80.0 - 11.0)).abs() < 1e-6);
+        assert!((at(4.0).vx - 18.0).abs() < 1e-9);
+        assert_eq!(scene.apply_len(&Perturbation::default()), tr.len());
+    }
+
+    impl PerturbScene {
+        fn apply_len(&self, p: &Perturbation) -> usize {
+            let mut o = OwnedTrack::new(0, Role::Other);
+            self.apply(p, &mut o);
+            o.len()
+        }
+    }
+}
