@@ -19,7 +19,10 @@ use std::path::PathBuf;
 /// `scan` lists them for this log (the `event` column of the scan report). Exit code 0: nothing
 /// found in the window; 3: a collision or an alert in the window.
 #[derive(Debug, clap::Args)]
-#[command(group(clap::ArgGroup::new("moment").required(true).args(["at", "collision", "event"])))]
+#[command(
+    allow_negative_numbers = true,
+    group(clap::ArgGroup::new("moment").required(true).args(["at", "collision", "event"]))
+)]
 pub struct QueryArgs {
     /// The log (MCAP, highD tracks CSV, canonical CSV/Parquet).
     pub log: PathBuf,

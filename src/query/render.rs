@@ -236,6 +236,13 @@ fn counterfactuals(r: &QueryReport, out: &mut String) {
                 out,
                 "  had the ego braked at the first alert: {head}: {verdict}"
             );
+            if b.recorded_decel_at_brake_mps2 >= 0.9 * b.decel_mps2 {
+                let _ = writeln!(
+                    out,
+                    "    (the ego was already braking at {:.1} m/s² then: try a harder --brake-decel)",
+                    b.recorded_decel_at_brake_mps2
+                );
+            }
             let _ = writeln!(
                 out,
                 "    ego speed at the recorded contact time {:.2} s: {:.1} m/s instead of {:.1} m/s{}",
