@@ -297,12 +297,12 @@ mod tests {
         );
         let mut a = OwnedTrack::new(0, Role::Other);
         let mut b = OwnedTrack::new(0, Role::Other);
-        resample(&f.track(0).unwrap(), (0.0, 2.0), 5.0, (1.0, 0.0), &mut a);
-        resample(&f.track(1).unwrap(), (1.0, 2.0), 5.0, (1.0, 0.0), &mut b);
-        // Gap 25.5 m closing at 10 m/s: 5.5 m at 2 s.
+        resample(&f.track(0).unwrap(), (0.0, 2.4), 5.0, (1.0, 0.0), &mut a);
+        resample(&f.track(1).unwrap(), (1.0, 2.4), 5.0, (1.0, 0.0), &mut b);
+        // Gap 25.5 m closing at 10 m/s: 1.5 m at 2.4 s.
         let (sep, t) = min_separation(&a, &b).unwrap();
         assert!(
-            (sep - 5.5).abs() < 1e-6 && (t - 2.0).abs() < 1e-9,
+            (sep - 1.5).abs() < 1e-6 && (t - 2.4).abs() < 1e-9,
             "{sep} {t}"
         );
         assert_eq!(contact(&a, &b), None);

@@ -4,7 +4,7 @@
 //! [`PerturbScene`] applies one to the recorded track on the counterfactual grid and measures the
 //! smallest gap to every other actor (recorded motion, extrapolated past its usable end).
 
-use super::kin::{grid, min_separation, resample, OwnedTrack};
+use super::kin::{grid, min_separation, resample, OwnedTrack, GRID_STEP_S};
 use crate::frame::{ActorTrack, Sample};
 use serde::Serialize;
 
@@ -61,6 +61,8 @@ pub struct PerturbScene {
     pub t0: f64,
     pub t1: f64,
     pub others: Vec<OwnedTrack>,
+    /// Per base sample: position and speed across the road.
+    lat: Vec<(f64, f64)>,
 }
 
 /// The base track starts this long before the window (s): the largest delay searched.
@@ -84,7 +86,17 @@ impl PerturbScene {
             .collect();
         let mut base = OwnedTrack::new(target.actor_id, target.role);
         resample(&target, (t0 - BASE_LEAD_S, t1), usable_end, axis, &mut base);
+        let (ux, uy) = axis;
+        let lat = (0..base.len())
+            .map(|i| {
+                (
+                    -base.x[i] * uy + base.y[i] * ux,
+                    -base.vx[i] * uy + base.vy[i] * ux,
+                )
+            })
+            .collect();
         PerturbScene {
+            lat,
             actor_id: target.actor_id,
             base,
             axis,
@@ -99,9 +111,20 @@ impl PerturbScene {
         OwnedTrack::new(self.base.actor_id, self.base.role)
     }
 
-    fn state(&self, t: f64) -> Option<Sample> {
-        let (start, end) = (self.base.t.first()?, self.base.t.last()?);
-        self.base.view().at(t.clamp(*start, *end))
+    /// Grid index and weight of time `t` on the base track (clamped to it).
+    fn index(&self, t: f64) -> (usize, f64) {
+        let n = self.base.len();
+        let f = ((t - self.base.t[0]) / GRID_STEP_S).clamp(0.0, n.saturating_sub(1) as f64);
+        let i = (f.floor() as usize).min(n.saturating_sub(2));
+        (i, f - i as f64)
+    }
+
+    /// The base track's position and speed across the road at `t` (interpolated, clamped).
+    fn lateral(&self, t: f64) -> (f64, f64) {
+        let (i, w) = self.index(t);
+        let a = self.lat[i];
+        let b = self.lat.get(i + 1).copied().unwrap_or(a);
+        (a.0 + w * (b.0 - a.0), a.1 + w * (b.1 - a.1))
     }
 
     /// The perturbed target on the grid into `out`.
@@ -113,24 +136,26 @@ impl PerturbScene {
             return;
         };
         let (ux, uy) = self.axis;
-        let d = |s: &Sample| -s.x * uy + s.y * ux;
-        let vd = |s: &Sample| -s.vx * uy + s.vy * ux;
+        let view = self.base.view();
         for t in grid(self.t0, self.t1) {
             if t < start - 1e-9 {
                 continue;
             }
-            let (Some(base), Some(src)) = (self.state(t), self.state(t - p.delay_s)) else {
-                continue;
-            };
-            let dd = d(&src) - d(&base) + p.lateral_m;
+            // t is on the base's grid: the nearest index is the sample.
+            let (i, w) = self.index(t);
+            let j = if w > 0.5 { i + 1 } else { i }.min(self.base.len() - 1);
+            let base = view.sample(j);
+            let (d_b, vd_b) = self.lat[j];
+            let (d_s, vd_s) = self.lateral(t - p.delay_s);
+            let dd = d_s - d_b + p.lateral_m;
             let ds = p.offset_m + p.speed_mps * (t - self.t0);
-            let dvd = vd(&src) - vd(&base);
+            let dvd = vd_s - vd_b;
             let vx = base.vx + p.speed_mps * ux - dvd * uy;
             let vy = base.vy + p.speed_mps * uy + dvd * ux;
             let yaw = if vx.hypot(vy) > 0.5 {
                 vy.atan2(vx)
             } else {
-                src.yaw
+                base.yaw
             };
             out.push(&Sample {
                 t,

@@ -24,12 +24,14 @@ pub const CLEARANCE_M: f64 = 0.2;
 pub const SCALES: [f64; 4] = [1.0, 0.5, 2.0, 5.0];
 /// Largest change considered in each dimension.
 pub const BOUNDS: [f64; 4] = [3.0, 3.5, 10.0, 30.0];
-const SAMPLES: usize = 48;
+const SAMPLES: usize = 40;
 const ELITES: usize = 5;
 const MAX_ITERATIONS: usize = 20;
 const ALPHA: f64 = 0.8;
 const SIGMA_FLOOR: f64 = 0.01;
 const SHRINK_STEPS: usize = 12;
+/// A family stops when its best avoiding change has not shrunk by 1 % for this many iterations.
+const PATIENCE: usize = 4;
 
 /// The families of changes searched, with the dimensions each may use.
 pub const FAMILIES: [(&str, &[usize]); 5] = [
@@ -131,6 +133,7 @@ pub fn search_family(
     };
     let mut best: Option<(f64, [f64; 4])> = None;
     let (mut iterations, mut rollouts) = (0, 0);
+    let (mut last_best, mut stale): (Option<f64>, usize) = (None, 0);
     for it in 0..MAX_ITERATIONS {
         iterations = it + 1;
         let scored: Vec<(f64, bool, ActorPlan)> = (0..SAMPLES)
@@ -160,7 +163,15 @@ pub fn search_family(
         if let Some(new) = dist.fit(elites, floors) {
             dist.smooth_towards(&new, ALPHA);
         }
-        if dist.sigma.iter().all(|&s| s <= 2.0 * SIGMA_FLOOR) {
+        let now = best.map(|b| b.0);
+        match (now, last_best) {
+            (Some(b), Some(l)) if b > l * 0.99 => stale += 1,
+            _ => stale = 0,
+        }
+        if now.is_some() {
+            last_best = now;
+        }
+        if stale >= PATIENCE || dist.sigma.iter().all(|&s| s <= 2.0 * SIGMA_FLOOR) {
             break;
         }
     }
