@@ -6,7 +6,7 @@
 //! boxes still touch (the scanner's contact check).
 
 use super::kin::{contact, min_separation, params_for, resample, sample_of, vehicle_state};
-use super::kin::{OwnedTrack, GRID_STEP_S};
+use super::kin::{OwnedTrack, EXACT_WITHIN_M, GRID_STEP_S};
 use crate::frame::{ActorTrack, Sample};
 use serde::Serialize;
 
@@ -113,7 +113,7 @@ pub fn braking_counterfactual(inp: &BrakingInput) -> BrakingCounterfactual {
         let mut tail = ego.clone();
         let k = tail.t.partition_point(|&t| t < t_b - 1e-9);
         drop_front(&mut tail, k);
-        if let Some((s, t)) = min_separation(&tail, o) {
+        if let Some((s, t)) = min_separation(&tail, o, EXACT_WITHIN_M) {
             if s < gap.0 {
                 gap = (s, t, o.actor_id);
             }

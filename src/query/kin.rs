@@ -225,9 +225,14 @@ pub fn resample(
     extrapolate(out, t1, axis);
 }
 
+/// Box separation is computed exactly when the boxes' circumscribed circles are closer than
+/// this (m); farther apart, the circle gap (a lower bound) stands in.
+pub const EXACT_WITHIN_M: f64 = 50.0;
+
 /// The smallest box-to-box separation of `a` and `b` over their common grid samples (negative:
-/// overlapping) and when it occurred. Both tracks must be on the same grid.
-pub fn min_separation(a: &OwnedTrack, b: &OwnedTrack) -> Option<(f64, f64)> {
+/// overlapping) and when it occurred. Both tracks must be on the same grid. Separations above
+/// `exact_within` m are lower bounds (circle gaps), which is all a feasibility check needs.
+pub fn min_separation(a: &OwnedTrack, b: &OwnedTrack, exact_within: f64) -> Option<(f64, f64)> {
     let (a0, b0) = (a.t.first()?, b.t.first()?);
     let shift = ((b0 - a0) / GRID_STEP_S).round() as i64;
     let (mut i, mut j) = if shift >= 0 {
@@ -239,10 +244,10 @@ pub fn min_separation(a: &OwnedTrack, b: &OwnedTrack) -> Option<(f64, f64)> {
     while i < a.len() && j < b.len() {
         let (oa, ob) = (a.obb(i), b.obb(j));
         let (dx, dy) = (oa.cx - ob.cx, oa.cy - ob.cy);
-        // Far apart (> 5 m): the centre distance bounds the separation from below.
-        let reach = oa.radius() + ob.radius() + 5.0;
+        let radii = oa.radius() + ob.radius();
+        let reach = radii + exact_within;
         let sep = if dx * dx + dy * dy > reach * reach {
-            (dx * dx + dy * dy).sqrt() - oa.radius() - ob.radius()
+            (dx * dx + dy * dy).sqrt() - radii
         } else {
             oa.separation(&ob)
         };
@@ -253,6 +258,12 @@ pub fn min_separation(a: &OwnedTrack, b: &OwnedTrack) -> Option<(f64, f64)> {
         j += 1;
     }
     best
+}
+
+/// The smallest circle gap (centre distance − both circumscribed radii) of `a` and `b` over
+/// their common grid samples: a lower bound on their box separation.
+pub fn min_circle_gap(a: &OwnedTrack, b: &OwnedTrack) -> f64 {
+    min_separation(a, b, f64::NEG_INFINITY).map_or(f64::INFINITY, |m| m.0)
 }
 
 /// First contact of two owned tracks (the scanner's check, refined to 1 ms).
@@ -300,7 +311,7 @@ mod tests {
         resample(&f.track(0).unwrap(), (0.0, 2.4), 5.0, (1.0, 0.0), &mut a);
         resample(&f.track(1).unwrap(), (1.0, 2.4), 5.0, (1.0, 0.0), &mut b);
         // Gap 25.5 m closing at 10 m/s: 1.5 m at 2.4 s.
-        let (sep, t) = min_separation(&a, &b).unwrap();
+        let (sep, t) = min_separation(&a, &b, EXACT_WITHIN_M).unwrap();
         assert!(
             (sep - 1.5).abs() < 1e-6 && (t - 2.4).abs() < 1e-9,
             "{sep} {t}"

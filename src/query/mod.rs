@@ -176,3 +176,6 @@ pub enum QueryError {
     #[error("cutting the log around the moment: {0}")]
     Frame(#[from] FrameError),
 }
+
+#[cfg(test)]
+mod tests;

@@ -4,7 +4,8 @@
 //! [`PerturbScene`] applies one to the recorded track on the counterfactual grid and measures the
 //! smallest gap to every other actor (recorded motion, extrapolated past its usable end).
 
-use super::kin::{grid, min_separation, resample, OwnedTrack, GRID_STEP_S};
+use super::kin::{grid, min_circle_gap, min_separation, resample, OwnedTrack};
+use super::kin::{EXACT_WITHIN_M, GRID_STEP_S};
 use crate::frame::{ActorTrack, Sample};
 use serde::Serialize;
 
@@ -63,6 +64,10 @@ pub struct PerturbScene {
     pub others: Vec<OwnedTrack>,
     /// Per base sample: position and speed across the road.
     lat: Vec<(f64, f64)>,
+    /// Range of the base's position across the road (m).
+    lat_range: f64,
+    /// Others by their smallest circle gap to the base track: (gap, index into `others`).
+    by_distance: Vec<(f64, usize)>,
 }
 
 /// The base track starts this long before the window (s): the largest delay searched.
@@ -76,7 +81,7 @@ impl PerturbScene {
         (t0, t1): (f64, f64),
         others: &[(ActorTrack, f64)],
     ) -> Self {
-        let others = others
+        let others: Vec<OwnedTrack> = others
             .iter()
             .map(|(tr, end)| {
                 let mut o = OwnedTrack::new(tr.actor_id, tr.role);
@@ -87,7 +92,7 @@ impl PerturbScene {
         let mut base = OwnedTrack::new(target.actor_id, target.role);
         resample(&target, (t0 - BASE_LEAD_S, t1), usable_end, axis, &mut base);
         let (ux, uy) = axis;
-        let lat = (0..base.len())
+        let lat: Vec<(f64, f64)> = (0..base.len())
             .map(|i| {
                 (
                     -base.x[i] * uy + base.y[i] * ux,
@@ -95,7 +100,24 @@ impl PerturbScene {
                 )
             })
             .collect();
+        let lat_range = lat
+            .iter()
+            .map(|l: &(f64, f64)| l.0)
+            .fold(f64::NEG_INFINITY, f64::max)
+            - lat.iter().map(|l| l.0).fold(f64::INFINITY, f64::min);
+        let mut by_distance: Vec<(f64, usize)> = others
+            .iter()
+            .enumerate()
+            .map(|(k, o)| (min_circle_gap(&base, o), k))
+            .collect();
+        by_distance.sort_by(|a, b| a.0.total_cmp(&b.0));
         PerturbScene {
+            lat_range: if lat_range.is_finite() {
+                lat_range
+            } else {
+                0.0
+            },
+            by_distance,
             lat,
             actor_id: target.actor_id,
             base,
@@ -171,14 +193,42 @@ impl PerturbScene {
 
     /// The smallest separation of the perturbed target from every other actor.
     pub fn clearance(&self, p: &Perturbation, buf: &mut OwnedTrack) -> Clearance {
+        self.clearance_within(p, buf, EXACT_WITHIN_M)
+    }
+
+    /// How far the change can move the target from its base track (m): a bound on the centre
+    /// displacement at any time.
+    fn reach(&self, p: &Perturbation) -> f64 {
+        let lat = if p.delay_s != 0.0 {
+            self.lat_range
+        } else {
+            0.0
+        };
+        p.offset_m.abs() + p.speed_mps.abs() * (self.t1 - self.t0) + p.lateral_m.abs() + lat
+    }
+
+    /// [`Self::clearance`], exact only within `exact_within` m (see [`min_separation`]). Others
+    /// that the change cannot bring closer than the best separation so far are skipped: their
+    /// circle gap to the base track minus [`Self::reach`] bounds their separation from below.
+    pub fn clearance_within(
+        &self,
+        p: &Perturbation,
+        buf: &mut OwnedTrack,
+        exact_within: f64,
+    ) -> Clearance {
         self.apply(p, buf);
+        let reach = self.reach(p);
         let mut best = Clearance {
             separation_m: f64::INFINITY,
             t: self.t0,
             with: self.actor_id,
         };
-        for o in &self.others {
-            if let Some((s, t)) = min_separation(buf, o) {
+        for &(far, k) in &self.by_distance {
+            if far - reach >= best.separation_m {
+                break;
+            }
+            let o = &self.others[k];
+            if let Some((s, t)) = min_separation(buf, o, exact_within) {
                 if s < best.separation_m {
                     best = Clearance {
                         separation_m: s,

@@ -20,10 +20,11 @@ const CUT_AFTER_S: f64 = 16.0;
 const PERTURB_HORIZON_S: f64 = 3.0;
 
 /// The label every counterfactual carries.
-pub const KINEMATIC_LABEL: &str = "kinematic estimate: recorded motion replaced by the bundled \
-simulator's vehicle model; the other actors do not react to the change, and motion past a \
-vehicle's last usable sample (its recorded contact, or the end of its track) is extrapolated \
-along the road at its last deceleration";
+pub const KINEMATIC_LABEL: &str = "kinematic estimate: the braking ego follows the bundled \
+simulator's vehicle model and the changed actor its recorded motion shifted in road \
+coordinates; nobody else reacts to the change, and motion after a vehicle's last usable sample \
+(its recorded contact, or the end of its track) is extrapolated along the road at its last \
+deceleration";
 
 /// Answers the query about `frame` (the log named `log`) with `scorer`.
 pub fn query(

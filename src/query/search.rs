@@ -24,9 +24,11 @@ pub const CLEARANCE_M: f64 = 0.2;
 pub const SCALES: [f64; 4] = [1.0, 0.5, 2.0, 5.0];
 /// Largest change considered in each dimension.
 pub const BOUNDS: [f64; 4] = [3.0, 3.5, 10.0, 30.0];
-const SAMPLES: usize = 40;
-const ELITES: usize = 5;
-const MAX_ITERATIONS: usize = 20;
+const SAMPLES: usize = 32;
+/// The search needs exact gaps only near the clearance (m).
+const SEARCH_EXACT_WITHIN_M: f64 = 1.0;
+const ELITES: usize = 4;
+const MAX_ITERATIONS: usize = 15;
 const ALPHA: f64 = 0.8;
 const SIGMA_FLOOR: f64 = 0.01;
 const SHRINK_STEPS: usize = 12;
@@ -100,7 +102,7 @@ fn cost(
     v: [f64; 4],
     buf: &mut OwnedTrack,
 ) -> (f64, super::perturb::Clearance) {
-    let c = scene.clearance(&Perturbation::from_array(v), buf);
+    let c = scene.clearance_within(&Perturbation::from_array(v), buf, SEARCH_EXACT_WITHIN_M);
     let short = CLEARANCE_M - c.separation_m;
     let penalty = if short > 0.0 {
         10.0 + 10.0 * short
@@ -203,7 +205,11 @@ pub fn search_family(
 fn shrink(scene: &PerturbScene, v: [f64; 4], buf: &mut OwnedTrack) -> ([f64; 4], usize) {
     let ok = |k: f64, buf: &mut OwnedTrack| {
         scene
-            .clearance(&Perturbation::from_array(v).scaled(k), buf)
+            .clearance_within(
+                &Perturbation::from_array(v).scaled(k),
+                buf,
+                SEARCH_EXACT_WITHIN_M,
+            )
             .separation_m
             >= CLEARANCE_M
     };

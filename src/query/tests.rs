@@ -1,0 +1,143 @@
+//! Whole queries on scripted logs, scored with the time-to-collision rule (no model file needed):
+//! the paper's guard-rail example, collision numbering, the event-numbering contract, and the
+//! typed errors.
+
+use super::report::MomentKind;
+use super::*;
+use crate::scan::scripted::{frame, Script};
+use crate::scan::{scan_frame, EventKind, TtcRule};
+
+fn settings(sel: Selection) -> QuerySettings {
+    QuerySettings::new(sel, FaultConfig::default())
+}
+
+/// The guard-rail example: actor 1 drifts from the left lane into the ego's lane beside it; the
+/// ego swerves right out of its way (onto the rail, which the log does not show) and is never
+/// touched.
+fn guard_rail() -> crate::frame::TrajectoryFrame {
+    frame(
+        &[
+            Script::new(0, 0.0, 0.0, 25.0).lane_change(2.8, 2.0, -3.5),
+            Script::new(1, 3.0, 3.5, 25.0).lane_change(2.0, 3.0, -3.5),
+        ],
+        0.05,
+        8.0,
+    )
+}
+
+#[test]
+fn guard_rail_encroacher_is_at_fault_without_contact() {
+    let f = guard_rail();
+    let mut s = settings(Selection::At(4.0));
+    s.before_s = 3.0;
+    let r = query(&f, "guard_rail", &TtcRule::default(), &s).unwrap();
+    assert!(r.collision.is_none());
+    let fault = r.fault.as_ref().expect("a fault decision");
+    assert_eq!(fault.at_fault_id, Some(1), "{fault:?}");
+    assert_eq!(
+        (fault.at_fault.as_str(), fault.rule.as_str()),
+        ("other", "cut_in")
+    );
+    assert_eq!(r.focus_id, Some(1));
+    // The ego's swerve shows as a lane change to the right.
+    let lc = &r.ego.lane_changes;
+    assert_eq!(lc.len(), 1, "{lc:?}");
+    assert_eq!((lc[0].from_lane, lc[0].to_lane), (0, -1));
+    let cf = r.counterfactuals.as_ref().unwrap();
+    assert!(cf.braking.is_none() && cf.braking_skipped.is_some());
+    // Never touched: the smallest gap stays positive.
+    assert!(r.focus().unwrap().min_gap_m.unwrap() > 0.5);
+}
+
+/// The ego rear-ends actor 1 (braking ahead) at ~3.3 s and, driving on through it, actor 2
+/// (slower, further ahead) later.
+fn two_collisions() -> crate::frame::TrajectoryFrame {
+    frame(
+        &[
+            Script::new(0, 0.0, 0.0, 25.0),
+            Script::new(1, 20.0, 0.0, 25.0).brake(1.0, 6.0),
+            Script::new(2, 80.0, 0.0, 15.0),
+        ],
+        0.05,
+        10.0,
+    )
+}
+
+#[test]
+fn collisions_are_numbered_in_time_order() {
+    let f = two_collisions();
+    let rule = TtcRule::default();
+    let first = query(&f, "two", &rule, &settings(Selection::Collision(1))).unwrap();
+    let second = query(&f, "two", &rule, &settings(Selection::Collision(2))).unwrap();
+    assert_eq!((first.focus_id, second.focus_id), (Some(1), Some(2)));
+    assert!(first.moment.t < second.moment.t);
+    assert_eq!(first.moment.of, Some(2));
+    assert_eq!(first.moment.kind, MomentKind::Collision);
+    let ev = first
+        .moment
+        .event
+        .as_ref()
+        .expect("the scanner's collision row");
+    assert_eq!(ev.kind, EventKind::Collision);
+    assert!((ev.start_t - first.moment.t).abs() < 1e-9);
+    assert_eq!(first.fault.as_ref().unwrap().at_fault_id, Some(0));
+    match query(&f, "two", &rule, &settings(Selection::Collision(3))) {
+        Err(e @ QueryError::NoSuchCollision { count: 2, .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("the log has 2 collision(s): 1: t = "), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn event_n_is_the_scans_nth_event() {
+    let f = two_collisions();
+    let rule = TtcRule::default();
+    let s = settings(Selection::Event(1));
+    let scan = scan_frame(&f, &rule, &s.scan, &s.fault).unwrap();
+    assert!(scan.events.len() >= 3);
+    for (i, e) in scan.events.iter().enumerate() {
+        let r = query(&f, "two", &rule, &settings(Selection::Event(i + 1))).unwrap();
+        assert_eq!(r.moment.event.as_ref(), Some(e), "event {}", i + 1);
+        assert_eq!(r.focus_id, Some(e.other_id));
+    }
+    let n = scan.events.len() + 1;
+    assert!(matches!(
+        query(&f, "two", &rule, &settings(Selection::Event(n))),
+        Err(QueryError::NoSuchEvent { .. })
+    ));
+}
+
+#[test]
+fn bad_requests_are_typed_errors() {
+    let f = two_collisions();
+    let rule = TtcRule::default();
+    let run = |s: QuerySettings| query(&f, "two", &rule, &s).unwrap_err();
+    assert!(matches!(
+        run(settings(Selection::At(10.5))),
+        QueryError::TimeOutsideLog { start, end, .. } if start == 0.0 && (end - 10.0).abs() < 1e-9
+    ));
+    let mut s = settings(Selection::At(1.0));
+    s.actor = Some(7);
+    let e = run(s);
+    assert!(e.to_string().contains("(actors: 0, 1, 2)"), "{e}");
+    let mut s = settings(Selection::At(1.0));
+    s.after_s = f64::NAN;
+    assert!(matches!(
+        run(s),
+        QueryError::BadSetting {
+            flag: "--after",
+            ..
+        }
+    ));
+    let no_ego = frame(
+        &[Script::new(3, 0.0, 0.0, 20.0).role(crate::frame::Role::Other)],
+        0.1,
+        2.0,
+    );
+    assert!(matches!(
+        query(&no_ego, "x", &rule, &settings(Selection::At(1.0))),
+        Err(QueryError::NoEgo { .. })
+    ));
+}
