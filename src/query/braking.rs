@@ -40,6 +40,8 @@ pub struct BrakingCounterfactual {
     /// The counterfactual runs until here (s).
     pub horizon_end_t: f64,
     pub avoided: bool,
+    /// The braking ego's path from the brake start, every 0.2 s: `[t, x, y]`.
+    pub ego_path: Vec<[f64; 3]>,
 }
 
 /// The inputs of the braking counterfactual.
@@ -154,6 +156,11 @@ pub fn braking_counterfactual(inp: &BrakingInput) -> BrakingCounterfactual {
         ego_stop_t: stop,
         horizon_end_t: t1,
         avoided: first.is_none(),
+        ego_path: (0..ego.len())
+            .filter(|&i| ego.t[i] >= t_b - 1e-9 && first.is_none_or(|f| ego.t[i] <= f.0 + 0.2))
+            .step_by(4)
+            .map(|i| [ego.t[i], ego.x[i], ego.y[i]])
+            .collect(),
     }
 }
 

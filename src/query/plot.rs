@@ -52,12 +52,21 @@ fn road_sd(r: &RoadAxis, x: f64, y: f64) -> (f64, f64) {
     (x * r.ux + y * r.uy, -x * r.uy + y * r.ux - r.d_ref)
 }
 
+/// Dark, distinct colours for the other actors (the focus actor is red, the ego black).
+const OTHERS: [RGBColor; 6] = [
+    RGBColor(31, 90, 180),
+    RGBColor(20, 140, 60),
+    RGBColor(130, 60, 170),
+    RGBColor(170, 110, 20),
+    RGBColor(0, 140, 150),
+    RGBColor(120, 120, 120),
+];
+
 fn color_of(rep: &QueryReport, id: u64, i: usize) -> RGBColor {
     if Some(id) == rep.focus_id {
         FOCUS
     } else {
-        let c = Palette99::pick(i + 1).to_rgba();
-        RGBColor(c.0, c.1, c.2)
+        OTHERS[i % OTHERS.len()]
     }
 }
 
@@ -339,6 +348,31 @@ fn birds_eye<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, rep: &QueryRepor
                 )])
                 .map_err(e)?;
         }
+    }
+    let braking = rep
+        .counterfactuals
+        .as_ref()
+        .and_then(|c| c.braking.as_ref());
+    if let Some(b) = braking {
+        let r = &rep.road;
+        let pts: Vec<(f64, f64)> = b
+            .ego_path
+            .iter()
+            .map(|p| road_sd(r, p[1], p[2]))
+            .filter(|p| p.0 <= s1 + 5.0)
+            .collect();
+        chart
+            .draw_series(DashedLineSeries::new(
+                pts,
+                6,
+                4,
+                BLACK.mix(0.6).stroke_width(2),
+            ))
+            .map_err(e)?
+            .label("ego braking from the first alert (kinematic estimate)")
+            .legend(|(x, y)| {
+                PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.6).stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()
