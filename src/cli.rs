@@ -49,6 +49,11 @@ pub enum Command {
     /// Write the bundled sample logs (simulated scenarios with known truth) in every format.
     Samples(commands::samples::SamplesArgs),
     /// Ask what happened around one moment of a log: timeline, alert, fault, counterfactuals.
+    ///
+    /// The moment: --at T, the Nth collision in time order, or event N as `scan` numbers the
+    /// log's events (an alert's moment is the collision it preceded, else its last window + X).
+    /// Counterfactuals are kinematic estimates. Exit code 0: nothing in the window; 3: a
+    /// collision or an alert in the window.
     Query(commands::query::QueryArgs),
 }
 
