@@ -287,6 +287,21 @@ fn counterfactuals(r: &QueryReport, out: &mut String) {
             if p.smallest.is_some() {
                 let _ = writeln!(out, "    (* the smallest: 1 s of delay ≈ 0.5 m sideways ≈ 2 m/s ≈ 5 m along the road)");
             }
+            let singles: Vec<String> = p
+                .families
+                .iter()
+                .filter(|f| f.family != "combined")
+                .filter_map(|f| f.found.as_ref())
+                .map(|x| format!("{} (min gap then {:.2} m)", x.description, x.min_gap_m))
+                .collect();
+            if !singles.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "  in short: actor {} {} would have avoided contact (kinematic estimate)",
+                    p.actor_id,
+                    singles.join(", or ")
+                );
+            }
         }
         (None, Some(why)) => {
             let _ = writeln!(out, "  smallest avoiding change: not computed — {why}");
