@@ -50,6 +50,13 @@ pub enum Command {
     Samples(commands::samples::SamplesArgs),
     /// Query scan outputs with SQL: tables `events`, `logs` and `frames`.
     Sql(commands::sql::SqlArgs),
+    /// Ask what happened around one moment of a log: timeline, alert, fault, counterfactuals.
+    ///
+    /// The moment: --at T, the Nth collision in time order, or event N as `scan` numbers the
+    /// log's events (an alert's moment is the collision it preceded, else its last window + X).
+    /// Counterfactuals are kinematic estimates. Exit code 0: nothing in the window; 3: a
+    /// collision or an alert in the window.
+    Query(commands::query::QueryArgs),
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@ pub mod convert;
 pub mod eval;
 pub mod generate;
 pub mod inspect;
+pub mod query;
 pub mod samples;
 pub mod scan;
 pub mod sql;
@@ -91,5 +92,6 @@ pub fn dispatch(ctx: &Ctx, command: &Command) -> anyhow::Result<Outcome> {
         Command::Scan(a) => scan::run(ctx, a),
         Command::Samples(a) => samples::run(ctx, a),
         Command::Sql(a) => sql::run(ctx, a),
+        Command::Query(a) => query::run(ctx, a),
     }
 }
