@@ -8,8 +8,14 @@ use crate::frame::io::{write_csv_df, write_parquet_df};
 use crate::ingest::detect::DiscoveredKind;
 use crate::ingest::{discover, read_log, ReadOptions};
 use crate::mlcp::{default_model_path, Mlcp, MODEL_ENV};
-use crate::scan::report::{events_frame, logs_frame, render_table, LogEvent, LogRow};
-use crate::scan::{scan_frame, EgoChoice, MlcpScorer, ScanSettings, TtcRule, WindowScorer};
+use crate::frame::TrajectoryFrame;
+use crate::scan::report::{
+    events_frame, logs_frame, render_table, traces_frame, EventTrace, LogEvent, LogRow,
+};
+use crate::scan::severity::{severity, trace};
+use crate::scan::{
+    collision, scan_frame, EgoChoice, LogScan, MlcpScorer, ScanSettings, TtcRule, WindowScorer,
+};
 use anyhow::Context;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -18,9 +24,12 @@ use std::time::Instant;
 /// Arguments of `mlcp-audit scan`.
 ///
 /// Outputs (in `--out`, default `reports/scan/`): `events.csv` and `events.parquet` (one row per
-/// alert or collision: log, ego_id, other_id, kind, start_t, end_t, peak_score, peak_t,
-/// collision_t, lead_time_s, at_fault, at_fault_id, rule, evidence), `logs.csv` (one row per
-/// file: status ok/error/skipped with the reason), `summary.json`. Exit code 0: nothing found;
+/// alert or collision: log, event (1-based number within the log), ego_id, other_id, kind,
+/// start_t, end_t, peak_score, peak_t, collision_t, lead_time_s, at_fault, at_fault_id, rule,
+/// closing_speed_mps, min_gap_m, min_ttc_s, evidence), `logs.csv` (one row per file: status
+/// ok/error/skipped with the reason, duration, distance and time driven), `traces.parquet`
+/// (per event: both poses and the score every R seconds from 3 s before to 1 s after it, for
+/// `mlcp-audit report`), `summary.json`. Exit code 0: nothing found;
 /// 3: alerts or collisions found; 4: some logs could not be read (the rest were scanned).
 #[derive(Debug, clap::Args)]
 pub struct ScanArgs {
@@ -115,6 +124,46 @@ const WORKER_STACK_BYTES: usize = 16 << 20;
 struct FileResult {
     row: LogRow,
     events: Vec<LogEvent>,
+    traces: Vec<EventTrace>,
+}
+
+/// Numbers the events of one log (1-based, in `LogScan.events` order), with their severity and
+/// trace, read from the frame while it is still in memory.
+fn log_events(
+    name: &str,
+    frame: &TrajectoryFrame,
+    scan: LogScan,
+    scorer: &dyn WindowScorer,
+    settings: &ScanSettings,
+) -> (Vec<LogEvent>, Vec<EventTrace>) {
+    let lead = scorer.timing().lead_s;
+    let mut events = Vec::with_capacity(scan.events.len());
+    let mut traces = Vec::with_capacity(scan.events.len());
+    for (i, event) in scan.events.into_iter().enumerate() {
+        let number = i as u64 + 1;
+        let (sev, points) = match (frame.track(event.ego_id), frame.track(event.other_id)) {
+            (Some(e), Some(o)) => {
+                let contact = collision::first_contact(&e, &o, settings.contact_step_s);
+                (
+                    severity(&event, lead, &e, &o),
+                    trace(&event, &e, &o, contact, scorer, settings),
+                )
+            }
+            _ => Default::default(),
+        };
+        traces.push(EventTrace {
+            log: name.to_string(),
+            number,
+            points,
+        });
+        events.push(LogEvent {
+            log: name.to_string(),
+            number,
+            event,
+            severity: sev,
+        });
+    }
+    (events, traces)
 }
 
 fn scan_file(
@@ -132,6 +181,7 @@ fn scan_file(
         error: String::new(),
         duration_s: None,
         distance_km: None,
+        driven_s: None,
         n_actors: None,
         n_alerts: 0,
         n_collisions: 0,
@@ -143,6 +193,7 @@ fn scan_file(
             return FileResult {
                 row,
                 events: Vec::new(),
+                traces: Vec::new(),
             };
         }
     };
@@ -153,24 +204,23 @@ fn scan_file(
             row.status = "ok".into();
             row.duration_s = Some(s.duration_s);
             row.distance_km = Some(s.distance_km);
+            row.driven_s = Some(s.driven_s);
             row.n_actors = Some(s.n_actors as u64);
             row.n_alerts = s.n_alerts() as u64;
             row.n_collisions = s.n_collisions() as u64;
-            let events = s
-                .events
-                .into_iter()
-                .map(|event| LogEvent {
-                    log: name.clone(),
-                    event,
-                })
-                .collect();
-            FileResult { row, events }
+            let (events, traces) = log_events(&name, &log.frame, s, scorer, settings);
+            FileResult {
+                row,
+                events,
+                traces,
+            }
         }
         Err(e) => {
             row.error = e.to_string();
             FileResult {
                 row,
                 events: Vec::new(),
+                traces: Vec::new(),
             }
         }
     }
@@ -213,6 +263,7 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
             error,
             duration_s: None,
             distance_km: None,
+            driven_s: None,
             n_actors: None,
             n_alerts: 0,
             n_collisions: 0,
@@ -248,10 +299,12 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
     });
     pb.finish_and_clear();
     let mut events: Vec<LogEvent> = Vec::new();
+    let mut traces: Vec<EventTrace> = Vec::new();
     let n_scanned = results.len();
     for r in results {
         rows.push(r.row);
         events.extend(r.events);
+        traces.extend(r.traces);
     }
     rows.sort_by(|a, b| a.log.cmp(&b.log));
     let elapsed = started.elapsed().as_secs_f64();
@@ -260,7 +313,12 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
         n_scanned,
         jobs: pool.current_num_threads(),
     };
-    write_outputs(args, &events, &rows, &choice, &settings, &fault, &stats)?;
+    let tables = Tables {
+        events: &events,
+        rows: &rows,
+        traces: &traces,
+    };
+    write_outputs(args, &tables, &choice, &settings, &fault, &stats)?;
     print!("{}", render_table(&events, &rows, 20));
     ctx.note(format!("reports in {}", args.out.display()));
     Ok(Outcome {
@@ -276,15 +334,22 @@ struct RunStats {
     jobs: usize,
 }
 
+/// What the scan writes.
+struct Tables<'a> {
+    events: &'a [LogEvent],
+    rows: &'a [LogRow],
+    traces: &'a [EventTrace],
+}
+
 fn write_outputs(
     args: &ScanArgs,
-    events: &[LogEvent],
-    rows: &[LogRow],
+    tables: &Tables,
     choice: &ScorerChoice,
     settings: &ScanSettings,
     fault: &FaultConfig,
     stats: &RunStats,
 ) -> anyhow::Result<()> {
+    let (events, rows) = (tables.events, tables.rows);
     let out = &args.out;
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create --out {}", out.display()))?;
@@ -295,6 +360,8 @@ fn write_outputs(
         .with_context(|| format!("writing {}", out.join("events.parquet").display()))?;
     write_csv_df(&logs_frame(rows)?, &out.join("logs.csv"))
         .with_context(|| format!("writing {}", out.join("logs.csv").display()))?;
+    write_parquet_df(&traces_frame(tables.traces)?, &out.join("traces.parquet"))
+        .with_context(|| format!("writing {}", out.join("traces.parquet").display()))?;
     let count = |s: &str| rows.iter().filter(|r| r.status == s).count();
     let collisions: Vec<&LogEvent> = events
         .iter()
@@ -317,6 +384,7 @@ fn write_outputs(
         },
         "duration_h": rows.iter().filter_map(|r| r.duration_s).sum::<f64>() / 3600.0,
         "distance_km": rows.iter().filter_map(|r| r.distance_km).sum::<f64>(),
+        "driven_h": rows.iter().filter_map(|r| r.driven_s).sum::<f64>() / 3600.0,
         "scorer": choice.scorer.name(),
         "model_path": choice.model_path.as_ref().map(|p| p.display().to_string()),
         "model_card": choice.card,

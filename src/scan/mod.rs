@@ -33,11 +33,13 @@ pub mod collision;
 mod cursor;
 pub mod evaluate;
 pub mod events;
+pub mod exposure;
 mod model;
 mod pair;
 pub mod report;
 mod scorer;
 pub mod scripted;
+pub mod severity;
 
 pub use events::{AlertGrouper, AlertRun, Event, EventKind};
 pub use model::MlcpScorer;
@@ -201,8 +203,11 @@ pub struct LogScan {
     pub egos: Vec<u64>,
     pub n_actors: usize,
     pub duration_s: f64,
-    /// Distance driven by the ego(s), km.
+    /// Distance driven by the ego(s), km ([`exposure::exposure`]: jitter and gaps > 1 s
+    /// are not counted).
     pub distance_km: f64,
+    /// Time covered by the ego(s)' samples, gaps > 1 s left out (s).
+    pub driven_s: f64,
     /// Pairs considered and windows scored.
     pub n_pairs: usize,
     pub n_windows: usize,
@@ -292,17 +297,20 @@ pub fn scan_frame(
             .then(a.start_t.total_cmp(&b.start_t))
     });
     let (t0, t1) = frame.time_range();
-    let distance_km = egos
-        .iter()
-        .map(|&i| tracks[i].distance_m(MAX_DISTANCE_GAP_S))
-        .sum::<f64>()
-        / 1000.0;
+    let driven = egos.iter().map(|&i| {
+        let tr = &tracks[i];
+        exposure::exposure(tr.t, tr.x, tr.y, MAX_DISTANCE_GAP_S)
+    });
+    let (distance_m, driven_s) = driven.fold((0.0, 0.0), |(d, s), e| {
+        (d + e.distance_m, s + e.time_s)
+    });
     Ok(LogScan {
         events,
         egos: egos.iter().map(|&i| tracks[i].actor_id).collect(),
         n_actors: tracks.len(),
         duration_s: t1 - t0,
-        distance_km,
+        distance_km: distance_m / 1000.0,
+        driven_s,
         n_pairs: pairs.len(),
         n_windows,
     })

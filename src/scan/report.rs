@@ -1,7 +1,8 @@
-//! Scan outputs as data: the events table, the per-log table, and the console table (rendered
-//! to a `String`; the command decides where they go).
+//! Scan outputs as data: the events table, the per-log table, the event traces, and the console
+//! table (rendered to a `String`; the command decides where they go).
 
 use super::events::Event;
+use super::severity::{Severity, TracePoint};
 use polars::prelude::*;
 use serde::Serialize;
 
@@ -16,16 +17,29 @@ pub struct LogRow {
     pub error: String,
     pub duration_s: Option<f64>,
     pub distance_km: Option<f64>,
+    /// Time covered by the ego's samples, gaps > 1 s left out (s).
+    pub driven_s: Option<f64>,
     pub n_actors: Option<u64>,
     pub n_alerts: u64,
     pub n_collisions: u64,
 }
 
-/// An event with the log it came from.
+/// An event with the log it came from, its number in the log (1-based, in the order of
+/// `LogScan.events`) and its severity.
 #[derive(Clone, Debug)]
 pub struct LogEvent {
     pub log: String,
+    pub number: u64,
     pub event: Event,
+    pub severity: Severity,
+}
+
+/// An event's trace (`traces.parquet`): the log, the event's number, and its points.
+#[derive(Clone, Debug)]
+pub struct EventTrace {
+    pub log: String,
+    pub number: u64,
+    pub points: Vec<TracePoint>,
 }
 
 /// The events table (`events.csv`, `events.parquet`).
@@ -41,10 +55,19 @@ pub fn events_frame(rows: &[LogEvent]) -> PolarsResult<DataFrame> {
             .map(|r| g(&r.event).to_string())
             .collect::<Vec<String>>()
     };
+    let sev = |g: fn(&Severity) -> Option<f64>| {
+        rows.iter()
+            .map(|r| g(&r.severity))
+            .collect::<Vec<Option<f64>>>()
+    };
     let cols = vec![
         Column::new(
             "log".into(),
             rows.iter().map(|r| r.log.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "event".into(),
+            rows.iter().map(|r| r.number).collect::<Vec<u64>>(),
         ),
         Column::new(
             "ego_id".into(),
@@ -69,6 +92,9 @@ pub fn events_frame(rows: &[LogEvent]) -> PolarsResult<DataFrame> {
                 .collect::<Vec<Option<u64>>>(),
         ),
         Column::new("rule".into(), s(|e| e.fault.rule.as_str())),
+        Column::new("closing_speed_mps".into(), sev(|s| s.closing_speed_mps)),
+        Column::new("min_gap_m".into(), sev(|s| s.min_gap_m)),
+        Column::new("min_ttc_s".into(), sev(|s| s.min_ttc_s)),
         Column::new("evidence".into(), s(|e| e.fault.evidence.as_str())),
     ];
     DataFrame::new_infer_height(cols)
@@ -95,6 +121,10 @@ pub fn logs_frame(rows: &[LogRow]) -> PolarsResult<DataFrame> {
             rows.iter().map(|r| r.distance_km).collect::<Vec<_>>(),
         ),
         Column::new(
+            "driven_s".into(),
+            rows.iter().map(|r| r.driven_s).collect::<Vec<_>>(),
+        ),
+        Column::new(
             "n_actors".into(),
             rows.iter().map(|r| r.n_actors).collect::<Vec<_>>(),
         ),
@@ -107,6 +137,52 @@ pub fn logs_frame(rows: &[LogRow]) -> PolarsResult<DataFrame> {
             rows.iter().map(|r| r.n_collisions).collect::<Vec<u64>>(),
         ),
     ];
+    DataFrame::new_infer_height(cols)
+}
+
+/// Columns of `traces.parquet`, after `log`, `event` and `t`: the ego's and the other's pose.
+pub const TRACE_POSE_COLUMNS: [&str; 10] = [
+    "ego_x",
+    "ego_y",
+    "ego_yaw",
+    "ego_length",
+    "ego_width",
+    "other_x",
+    "other_y",
+    "other_yaw",
+    "other_length",
+    "other_width",
+];
+
+/// The traces table (`traces.parquet`): one row per trace point — `log`, `event`, `t`, the
+/// poses ([`TRACE_POSE_COLUMNS`]) and `score` (null where the window was not scored).
+pub fn traces_frame(traces: &[EventTrace]) -> PolarsResult<DataFrame> {
+    let n: usize = traces.iter().map(|t| t.points.len()).sum();
+    let mut log = Vec::with_capacity(n);
+    let mut event = Vec::with_capacity(n);
+    let mut t = Vec::with_capacity(n);
+    let mut score = Vec::with_capacity(n);
+    let mut pose: Vec<Vec<f64>> = vec![Vec::with_capacity(n); 10];
+    for tr in traces {
+        for p in &tr.points {
+            log.push(tr.log.clone());
+            event.push(tr.number);
+            t.push(p.t);
+            score.push(p.score);
+            for (k, v) in p.ego.iter().chain(&p.other).enumerate() {
+                pose[k].push(*v);
+            }
+        }
+    }
+    let mut cols = vec![
+        Column::new("log".into(), log),
+        Column::new("event".into(), event),
+        Column::new("t".into(), t),
+    ];
+    for (name, v) in TRACE_POSE_COLUMNS.iter().zip(pose) {
+        cols.push(Column::new((*name).into(), v));
+    }
+    cols.push(Column::new("score".into(), score));
     DataFrame::new_infer_height(cols)
 }
 
@@ -181,6 +257,8 @@ mod tests {
     fn event(kind: EventKind, lead: Option<f64>) -> LogEvent {
         LogEvent {
             log: "logs/a_very_long_directory_name/cut_in_collision_7.mcap".into(),
+            number: 1,
+            severity: Severity::default(),
             event: Event {
                 ego_id: 0,
                 other_id: 1,
@@ -209,6 +287,7 @@ mod tests {
             error: String::new(),
             duration_s: Some(1.0),
             distance_km: None,
+            driven_s: None,
             n_actors: Some(3),
             n_alerts: alerts,
             n_collisions: collisions,
@@ -273,6 +352,9 @@ mod tests {
             "at_fault",
             "at_fault_id",
             "rule",
+            "closing_speed_mps",
+            "min_gap_m",
+            "min_ttc_s",
             "evidence",
         ] {
             assert!(names.iter().any(|n| n == c), "{c}");
@@ -280,7 +362,37 @@ mod tests {
         assert_eq!(df.column("peak_score").unwrap().null_count(), 1);
         assert_eq!(df.column("lead_time_s").unwrap().null_count(), 1);
         let logs = logs_frame(&[log_row("ok", 2, 0)]).unwrap();
-        assert_eq!(logs.width(), 9);
+        assert_eq!(logs.width(), 10);
+        assert_eq!(df.column("event").unwrap().u64().unwrap().get(0), Some(1));
+        assert_eq!(df.column("min_ttc_s").unwrap().null_count(), 1);
         assert_eq!(logs.height(), 1);
+    }
+
+    #[test]
+    fn traces_have_one_row_per_point_and_null_scores() {
+        let p = |t: f64, score: Option<f64>| TracePoint {
+            t,
+            ego: [t, 0.0, 0.0, 4.5, 1.8],
+            other: [t + 10.0, 3.5, 0.0, 4.5, 1.8],
+            score,
+        };
+        let traces = [
+            EventTrace {
+                log: "a".into(),
+                number: 1,
+                points: vec![p(0.0, None), p(0.2, Some(0.9))],
+            },
+            EventTrace {
+                log: "b".into(),
+                number: 2,
+                points: vec![p(1.0, Some(0.1))],
+            },
+        ];
+        let df = traces_frame(&traces).unwrap();
+        assert_eq!((df.height(), df.width()), (3, 14));
+        assert_eq!(df.column("score").unwrap().null_count(), 1);
+        let ox = df.column("other_x").unwrap().f64().unwrap().get(2);
+        assert_eq!(ox, Some(11.0));
+        assert_eq!(df.column("event").unwrap().u64().unwrap().get(2), Some(2));
     }
 }
