@@ -48,6 +48,8 @@ pub enum Command {
     Scan(commands::scan::ScanArgs),
     /// Write the bundled sample logs (simulated scenarios with known truth) in every format.
     Samples(commands::samples::SamplesArgs),
+    /// Risk report over scan results: exposure, rates with 95 % CIs, severity, fault, plots, HTML.
+    Report(commands::report::ReportArgs),
 }
 
 #[cfg(test)]

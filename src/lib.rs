@@ -27,5 +27,6 @@ pub mod frame;
 pub mod geom;
 pub mod ingest;
 pub mod mlcp;
+pub mod report;
 pub mod scan;
 pub mod sim;

@@ -5,6 +5,7 @@ pub mod convert;
 pub mod eval;
 pub mod generate;
 pub mod inspect;
+pub mod report;
 pub mod samples;
 pub mod scan;
 pub mod train;
@@ -89,5 +90,6 @@ pub fn dispatch(ctx: &Ctx, command: &Command) -> anyhow::Result<Outcome> {
         Command::Eval(a) => eval::run(ctx, a),
         Command::Scan(a) => scan::run(ctx, a),
         Command::Samples(a) => samples::run(ctx, a),
+        Command::Report(a) => report::run(ctx, a),
     }
 }

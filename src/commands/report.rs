@@ -1,0 +1,156 @@
+//! `mlcp-audit report`: scan folders → the insurer's risk report (exposure, rates with exact
+//! Poisson 95 % CIs, baseline ratio, severity, fault by rule, worst events with plots) as a
+//! self-contained HTML page, Markdown and `report.json` in `reports/<name>/`.
+
+use super::{Ctx, Outcome};
+use crate::report::escape::num;
+use crate::report::group::{GroupBy, Meta};
+use crate::report::load::load_scans;
+use crate::report::output::{write_report, Formats};
+use crate::report::{build, ReportError, ReportOptions, Units};
+use std::path::PathBuf;
+
+/// Arguments of `mlcp-audit report`.
+///
+/// Reads what `mlcp-audit scan --out DIR` wrote in each folder (logs.csv, events.parquet,
+/// summary.json, traces.parquet) and writes `report.html` (one file, images inlined, no
+/// network), `report.md`, `report.json` (every number) and `plots/` (PNG + SVG). Rates: alerts
+/// per 1,000 km (or mi) and per hour, collisions and ego-at-fault collisions per million km (or
+/// mi), each with an exact Garwood 95 % interval (with zero events: the upper bound). Exit code
+/// 0 when the report was written (problems with the input are marked in it), 1 on failure.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// Scan output folders (made by `mlcp-audit scan --out DIR`).
+    #[arg(required = true)]
+    pub scans: Vec<PathBuf>,
+    /// Group logs by `folder` (the log's folder), `scan` (the scan folder), or a column of
+    /// --meta (e.g. vehicle, operator).
+    #[arg(long, value_name = "FIELD")]
+    pub group_by: Option<String>,
+    /// CSV mapping logs to fields: a `log` column (the log path as scanned, or its trailing
+    /// part, e.g. the file name) and any others (vehicle, operator, …).
+    #[arg(long, value_name = "FILE.csv")]
+    pub meta: Option<PathBuf>,
+    /// A known collision rate per million --units to compare with (e.g. a human-driver claims
+    /// frequency): the report gives the rate ratio with its 95 % CI.
+    #[arg(long, value_name = "RATE")]
+    pub baseline: Option<f64>,
+    /// Distance unit of exposure and rates.
+    #[arg(long, value_enum, default_value = "km")]
+    pub units: Units,
+    /// Report name: the default output folder is reports/<name>.
+    #[arg(long, default_value = "risk")]
+    pub name: String,
+    /// Output folder (default reports/<name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Files to write, comma-separated: html, md, json.
+    #[arg(long, value_delimiter = ',', default_value = "html,md,json")]
+    pub format: Vec<String>,
+    /// Number of worst events listed and drawn.
+    #[arg(long, default_value_t = 10)]
+    pub top: usize,
+    /// Title of the report.
+    #[arg(long, default_value = "Fleet risk report")]
+    pub title: String,
+}
+
+fn formats(list: &[String]) -> Result<Formats, ReportError> {
+    let mut f = Formats {
+        html: false,
+        md: false,
+        json: false,
+    };
+    for s in list {
+        match s.trim() {
+            "html" => f.html = true,
+            "md" | "markdown" => f.md = true,
+            "json" => f.json = true,
+            other => {
+                return Err(ReportError::BadOption {
+                    flag: "format",
+                    value: other.to_string(),
+                    requirement: "must be html, md or json (comma-separated)",
+                })
+            }
+        }
+    }
+    Ok(f)
+}
+
+fn options(args: &ReportArgs) -> Result<ReportOptions, ReportError> {
+    if let Some(b) = args.baseline {
+        if !(b.is_finite() && b > 0.0) {
+            return Err(ReportError::BadOption {
+                flag: "baseline",
+                value: b.to_string(),
+                requirement: "must be a positive rate (collisions per million --units)",
+            });
+        }
+    }
+    let name_ok = !args.name.is_empty()
+        && args.name != ".."
+        && !args.name.contains(['/', '\\'])
+        && args.name != ".";
+    if !name_ok {
+        return Err(ReportError::BadOption {
+            flag: "name",
+            value: args.name.clone(),
+            requirement: "must be a plain folder name (no slashes)",
+        });
+    }
+    let meta = args.meta.as_deref().map(Meta::load).transpose()?;
+    let group_by = args
+        .group_by
+        .as_deref()
+        .map(|g| GroupBy::parse(g, meta.as_ref()))
+        .transpose()?;
+    Ok(ReportOptions {
+        group_by,
+        meta,
+        baseline: args.baseline,
+        units: args.units,
+        top_n: args.top,
+        ..ReportOptions::default()
+    })
+}
+
+pub fn run(ctx: &Ctx, args: &ReportArgs) -> anyhow::Result<Outcome> {
+    let formats = formats(&args.format)?;
+    let opts = options(args)?;
+    let set = load_scans(&args.scans)?;
+    let mut report = build(&set, &opts);
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&args.name));
+    let written = write_report(&mut report, &set, &args.scans, &out, formats, &args.title)?;
+    for n in &report.notices {
+        ctx.note(format!("note: {}", n.message));
+    }
+    let f = &report.fleet;
+    let u = &report.units;
+    println!(
+        "{} logs read ({} failed): {} h, {} {u}; {} alerts, {} collisions ({} ego at fault)",
+        f.logs.read,
+        f.logs.failed,
+        num(Some(f.exposure.hours)),
+        num(Some(f.exposure.distance)),
+        f.counts.alerts,
+        f.counts.collisions,
+        f.counts.at_fault_collisions
+    );
+    let r = &f.rates.collisions_per_1m;
+    println!(
+        "collisions per million {u}: {} [95 % CI {}, {}]",
+        num(r.value),
+        num(r.lo),
+        num(r.hi)
+    );
+    ctx.note(format!(
+        "wrote {} files in {}",
+        written.files.len(),
+        out.display()
+    ));
+    Ok(Outcome::CLEAN)
+}

@@ -1,0 +1,212 @@
+//! One event's picture (like the paper's Fig. 5): a bird's-eye view of the ego and the other
+//! vehicle on the lane grid around the event, and below it the MLCP score over time.
+//!
+//! The bird's-eye view is in the ego's frame at the start of the trace: x along the ego's
+//! heading then, y to its left, origin at the ego's position. Lane lines are drawn every 3.5 m
+//! with the ego's lane centred on y = 0 (logs carry no map: the grid assumes the ego started in
+//! the middle of a lane on a straight road). Boxes are drawn every second (faded) and at the
+//! event (collision, or the alert's peak).
+
+use super::plots::{err, Chart, DrawResult, ALERT, COLLISION, EGO, FONT, GRID, OTHER, SCORE};
+use super::severity::WorstEvent;
+use super::traces::Trace;
+use crate::geom::Obb;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Lane width of the drawn grid (m).
+pub const LANE_WIDTH_M: f64 = 3.5;
+
+/// The event picture.
+pub struct EventPlot<'a> {
+    pub event: &'a WorstEvent,
+    pub trace: &'a Trace,
+    pub threshold: Option<f64>,
+}
+
+/// Poses `[x, y, yaw, length, width]` moved into the frame of `origin`.
+fn to_frame(p: &[f64; 5], origin: &[f64; 5]) -> [f64; 5] {
+    let (s, c) = origin[2].sin_cos();
+    let (dx, dy) = (p[0] - origin[0], p[1] - origin[1]);
+    [
+        dx * c + dy * s,
+        -dx * s + dy * c,
+        p[2] - origin[2],
+        p[3],
+        p[4],
+    ]
+}
+
+fn outline(p: &[f64; 5]) -> Vec<(f64, f64)> {
+    let mut c = Obb::new(p[0], p[1], p[2], p[3], p[4]).corners().to_vec();
+    c.push(c[0]);
+    c
+}
+
+impl EventPlot<'_> {
+    fn event_time(&self) -> f64 {
+        let e = self.event;
+        e.collision_t
+            .filter(|_| e.kind == "collision")
+            .unwrap_or(e.start_t)
+    }
+
+    fn title(&self) -> String {
+        let e = self.event;
+        format!(
+            "#{} {} — ego {} and actor {} at t = {:.2} s (at fault: {}, rule {})",
+            e.rank,
+            e.kind,
+            e.ego_id,
+            e.other_id,
+            self.event_time(),
+            e.at_fault,
+            e.rule
+        )
+    }
+
+    fn birds_eye<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult {
+        let tr = self.trace;
+        let origin = tr.ego[0];
+        let ego: Vec<[f64; 5]> = tr.ego.iter().map(|p| to_frame(p, &origin)).collect();
+        let other: Vec<[f64; 5]> = tr.other.iter().map(|p| to_frame(p, &origin)).collect();
+        let all = ego.iter().chain(&other);
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in all {
+            x0 = x0.min(p[0] - p[3]);
+            x1 = x1.max(p[0] + p[3]);
+            y0 = y0.min(p[1] - p[4]);
+            y1 = y1.max(p[1] + p[4]);
+        }
+        let half = 1.5 * LANE_WIDTH_M;
+        let (y0, y1) = (y0.min(-half), y1.max(half));
+        let mut chart = ChartBuilder::on(area)
+            .caption(self.title(), (FONT, 19))
+            .margin(10)
+            .x_label_area_size(42)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0 - 2.0..x1 + 2.0, y0 - 0.5..y1 + 0.5)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("along the ego's initial heading (m)")
+            .y_desc("left of the ego (m)")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 15))
+            .draw()
+            .map_err(err)?;
+        let k0 = ((y0 - 0.5) / LANE_WIDTH_M).floor() as i64;
+        let k1 = ((y1 + 0.5) / LANE_WIDTH_M).ceil() as i64;
+        for k in k0..=k1 {
+            let y = (k as f64 + 0.5) * LANE_WIDTH_M;
+            let line = PathElement::new([(x0 - 2.0, y), (x1 + 2.0, y)], GRID.stroke_width(2));
+            chart.draw_series([line]).map_err(err)?;
+        }
+        let t_event = self.event_time();
+        let i_event = (0..tr.t.len())
+            .min_by(|&a, &b| (tr.t[a] - t_event).abs().total_cmp(&(tr.t[b] - t_event).abs()))
+            .unwrap_or(0);
+        for (poses, color, label) in [(&ego, EGO, "ego"), (&other, OTHER, "other")] {
+            let path = poses.iter().map(|p| (p[0], p[1]));
+            chart
+                .draw_series(LineSeries::new(path, color.stroke_width(2)))
+                .map_err(err)?
+                .label(format!("{label} (boxes every 1 s, solid at the event)"))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+            let mut last = f64::NEG_INFINITY;
+            for (i, p) in poses.iter().enumerate() {
+                if tr.t[i] - last >= 1.0 - 1e-6 {
+                    last = tr.t[i];
+                    let faded = PathElement::new(outline(p), color.mix(0.35));
+                    chart.draw_series([faded]).map_err(err)?;
+                }
+            }
+            if let Some(p) = poses.get(i_event) {
+                let solid = Polygon::new(outline(p), color.mix(0.6).filled());
+                chart.draw_series([solid]).map_err(err)?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 14))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(err)
+    }
+
+    fn scores<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult {
+        let tr = self.trace;
+        let e = self.event;
+        let last = tr.t[tr.t.len() - 1].max(e.collision_t.map_or(f64::MIN, |tc| tc + 0.1));
+        let (t0, t1) = (tr.t[0], last.max(tr.t[0] + 0.1));
+        let mut chart = ChartBuilder::on(area)
+            .margin(10)
+            .x_label_area_size(42)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, 0.0..1.05)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .light_line_style(GRID.mix(0.5))
+            .x_desc("time in log (s): end of the scored 2 s window; shaded: alert; red: collision")
+            .y_desc("MLCP score")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 15))
+            .draw()
+            .map_err(err)?;
+        // The alert: this one, or the one that preceded this collision (start to contact).
+        let span = match (e.kind.as_str(), e.collision_t, e.lead_time_s) {
+            ("alert", _, _) => Some((e.start_t, e.end_t.max(e.start_t + 0.05))),
+            (_, Some(tc), Some(lead)) => Some(((tc - lead).max(t0), tc)),
+            _ => None,
+        };
+        if let Some((a, b)) = span {
+            let rect = Rectangle::new([(a, 0.0), (b, 1.05)], ALERT.mix(0.25).filled());
+            chart.draw_series([rect]).map_err(err)?;
+        }
+        if let Some(tc) = e.collision_t.filter(|t| (t0..=t1).contains(t)) {
+            let line = PathElement::new([(tc, 0.0), (tc, 1.05)], COLLISION.stroke_width(3));
+            chart.draw_series([line]).map_err(err)?;
+        }
+        if let Some(th) = self.threshold.filter(|t| (0.0..=1.0).contains(t)) {
+            let dash = (0..40).map(|k| {
+                let a = t0 + (t1 - t0) * k as f64 / 40.0;
+                PathElement::new([(a, th), (a + (t1 - t0) / 80.0, th)], BLACK.stroke_width(2))
+            });
+            chart.draw_series(dash).map_err(err)?;
+        }
+        // Score line with breaks where windows were not scored.
+        let mut run: Vec<(f64, f64)> = Vec::new();
+        for (t, s) in tr.t.iter().zip(&tr.score) {
+            match s {
+                Some(s) => run.push((*t, *s)),
+                None if !run.is_empty() => {
+                    chart.draw_series(LineSeries::new(run.drain(..), SCORE.stroke_width(2))).map_err(err)?;
+                }
+                None => {}
+            }
+        }
+        chart.draw_series(LineSeries::new(run, SCORE.stroke_width(2))).map_err(err)?;
+        let dots = tr.t.iter().zip(&tr.score).filter_map(|(t, s)| s.map(|s| Circle::new((*t, s), 3, SCORE.filled())));
+        chart.draw_series(dots).map_err(err)?;
+        Ok(())
+    }
+}
+
+impl Chart for EventPlot<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1100, 720)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
+        root.fill(&WHITE).map_err(err)?;
+        if self.trace.t.is_empty() {
+            return Err("empty trace".into());
+        }
+        let (top, bottom) = root.split_vertically(440);
+        self.birds_eye(&top)?;
+        self.scores(&bottom)
+    }
+}

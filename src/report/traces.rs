@@ -1,0 +1,74 @@
+//! Reading the traces of chosen events from a scan's `traces.parquet` (written by `scan`, see
+//! [`crate::scan::severity::trace`]): both vehicles' poses and the score every R seconds
+//! around each event.
+
+use super::load::Cols;
+use super::ReportError;
+use crate::scan::report::TRACE_POSE_COLUMNS;
+use polars::prelude::*;
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+/// One event's trace: times, ego and other poses `[x, y, yaw, length, width]`, scores.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trace {
+    pub t: Vec<f64>,
+    pub ego: Vec<[f64; 5]>,
+    pub other: Vec<[f64; 5]>,
+    pub score: Vec<Option<f64>>,
+}
+
+/// The traces of the events `wanted` (log, event number) in `dir/traces.parquet`; events
+/// without a trace are absent from the map. A scan without the file gives an empty map.
+pub fn load_traces(
+    dir: &Path,
+    wanted: &HashSet<(String, u64)>,
+) -> Result<HashMap<(String, u64), Trace>, ReportError> {
+    let path = dir.join("traces.parquet");
+    let mut out: HashMap<(String, u64), Trace> = HashMap::new();
+    if wanted.is_empty() || !path.exists() {
+        return Ok(out);
+    }
+    let err = |e: PolarsError| ReportError::Table {
+        path: path.clone(),
+        message: e.to_string(),
+    };
+    let f = std::fs::File::open(&path).map_err(|e| ReportError::Io {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let df = ParquetReader::new(f).finish().map_err(err)?;
+    let c = Cols {
+        df: &df,
+        path: &path,
+    };
+    let logs = c.strs("log", true)?;
+    let events = c.u64s("event", true)?;
+    let rows: Vec<usize> = (0..df.height())
+        .filter(|&i| match (&logs[i], events[i]) {
+            (Some(l), Some(n)) => wanted.contains(&(l.clone(), n)),
+            _ => false,
+        })
+        .collect();
+    if rows.is_empty() {
+        return Ok(out);
+    }
+    let t = c.f64s("t", true)?;
+    let score = c.f64s("score", true)?;
+    let pose: Vec<Vec<Option<f64>>> = TRACE_POSE_COLUMNS
+        .iter()
+        .map(|n| c.f64s(n, true))
+        .collect::<Result<_, _>>()?;
+    for i in rows {
+        let (Some(log), Some(n), Some(ti)) = (&logs[i], events[i], t[i]) else {
+            continue;
+        };
+        let get = |k: usize| pose[k][i].unwrap_or(0.0);
+        let tr = out.entry((log.clone(), n)).or_default();
+        tr.t.push(ti);
+        tr.ego.push([get(0), get(1), get(2), get(3), get(4)]);
+        tr.other.push([get(5), get(6), get(7), get(8), get(9)]);
+        tr.score.push(score[i]);
+    }
+    Ok(out)
+}
