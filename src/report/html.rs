@@ -95,11 +95,13 @@ fn group_row(out: &mut String, p: &str, g: &GroupStats, baseline: bool) {
             &format!("{p}/rates/at_fault_collisions_per_1m"),
             &g.rates.at_fault_collisions_per_1m
         ),
-        g.rates
-            .collisions_per_1m
-            .upper_bound_only
-            .then_some("upper bound only (no collisions)")
-            .unwrap_or("")
+        if g.rates.collisions_per_1m.upper_bound_only && g.rates.collisions_per_1m.value.is_some() {
+            "no collisions: the interval's upper end is the 95 % upper bound"
+        } else if g.rates.collisions_per_1m.value.is_none() {
+            "no exposure: rates undefined"
+        } else {
+            ""
+        }
     );
     if let (true, Some(b)) = (baseline, &g.baseline) {
         let _ = write!(

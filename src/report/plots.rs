@@ -309,7 +309,13 @@ impl Chart for LeadTimePlot<'_> {
             .light_line_style(GRID.mix(0.5))
             .x_desc("lead time = collision time − alert start (s); dashed: 1 s")
             .y_desc("collisions")
-            .y_label_formatter(&|y| format!("{y:.0}"))
+            .y_label_formatter(&|y| {
+                if (y - y.round()).abs() < 1e-9 {
+                    format!("{y:.0}")
+                } else {
+                    String::new()
+                }
+            })
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 16))
             .draw()
