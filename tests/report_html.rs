@@ -81,7 +81,9 @@ fn dump_dom(browser: &Path, page: &Path, work: &Workdir) -> String {
 /// A copy of the page without its Content-Security-Policy, plus a script that records, after
 /// load, (complete, naturalWidth, naturalHeight) of every image in `<pre id="imgcheck">`.
 fn instrumented(html: &str) -> String {
-    let start = html.find("<meta http-equiv=\"Content-Security-Policy\"").expect("CSP");
+    let start = html
+        .find("<meta http-equiv=\"Content-Security-Policy\"")
+        .expect("CSP");
     let end = start + html[start..].find('>').unwrap() + 1;
     let script = "<script>window.addEventListener('load',()=>{const r=[...document.images]\
         .map(i=>[i.complete,i.naturalWidth,i.naturalHeight]);const p=document.createElement('pre');\
@@ -134,28 +136,55 @@ fn html_renders_every_image_and_shows_the_json_numbers() {
     let w = Workdir::new();
     let scan = sample_scan(&w);
     let s = scan.to_str().unwrap();
-    report_ok(&w, &[s, "--out", "rep", "--top", "2", "--group-by", "folder", "--baseline", "3"]);
+    report_ok(
+        &w,
+        &[
+            s,
+            "--out",
+            "rep",
+            "--top",
+            "2",
+            "--group-by",
+            "folder",
+            "--baseline",
+            "3",
+        ],
+    );
     let html = std::fs::read_to_string(w.path("rep/report.html")).unwrap();
-    assert!(!html.contains("http://") && !html.contains("https://"), "no network");
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "no network"
+    );
     let n_img = html.matches("<img ").count();
     assert_eq!(n_img, 5, "rates, timeline, lead time, 2 events");
     let page = w.write("check.html", instrumented(&html));
     let dom = dump_dom(&browser, &page, &w);
-    let i = dom.find("<pre id=\"imgcheck\">").expect("the load script ran");
+    let i = dom
+        .find("<pre id=\"imgcheck\">")
+        .expect("the load script ran");
     let list = &dom[i + 19..i + dom[i..].find("</pre>").unwrap()];
     let imgs: Vec<(bool, u64, u64)> = serde_json::from_str(list).unwrap();
     assert_eq!(imgs.len(), n_img);
     for (k, (complete, width, height)) in imgs.iter().enumerate() {
-        assert!(*complete && *width >= 800 && *height >= 300, "image {k}: {imgs:?}");
+        assert!(
+            *complete && *width >= 800 && *height >= 300,
+            "image {k}: {imgs:?}"
+        );
     }
     let report = json(&w.path("rep/report.json"));
     let numbers = shown_numbers(&dom);
     assert!(numbers.len() > 150, "{}", numbers.len());
     for (ptr, shown) in &numbers {
-        let value = report.pointer(ptr).unwrap_or_else(|| panic!("{ptr} not in report.json"));
+        let value = report
+            .pointer(ptr)
+            .unwrap_or_else(|| panic!("{ptr} not in report.json"));
         assert!(agrees(shown, value), "{ptr}: HTML {shown} vs JSON {value}");
     }
-    for ptr in ["/fleet/rates/collisions_per_1m/hi", "/fleet/baseline/collisions/value", "/groups/3/exposure/hours"] {
+    for ptr in [
+        "/fleet/rates/collisions_per_1m/hi",
+        "/fleet/baseline/collisions/value",
+        "/groups/3/exposure/hours",
+    ] {
         assert!(numbers.iter().any(|(p, _)| p == ptr), "{ptr} not shown");
     }
 }
@@ -169,8 +198,16 @@ fn text_from_logs_cannot_inject_markup_or_script() {
     // with `script>` (a file name cannot hold `/`).
     let evil_dir = w.path("evil/<script>alert(1)<");
     std::fs::create_dir_all(&evil_dir).unwrap();
-    std::fs::copy(w.path("logs/csv/cut_in_collision_9.csv"), evil_dir.join("script>.csv")).unwrap();
-    std::fs::copy(w.path("logs/csv/safe_traffic_9.csv"), w.path("evil/<img src=x onerror=alert(2)>.csv")).unwrap();
+    std::fs::copy(
+        w.path("logs/csv/cut_in_collision_9.csv"),
+        evil_dir.join("script>.csv"),
+    )
+    .unwrap();
+    std::fs::copy(
+        w.path("logs/csv/safe_traffic_9.csv"),
+        w.path("evil/<img src=x onerror=alert(2)>.csv"),
+    )
+    .unwrap();
     w.write("evil/broken'\"&.csv", "t,actor_id,x\n0,0,<b>bold</b>\n");
     w.write(
         "meta.csv",
@@ -178,7 +215,20 @@ fn text_from_logs_cannot_inject_markup_or_script() {
     );
     let o = w.run(&["-q", "scan", "evil", "--out", "scan"]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
-    report_ok(&w, &["scan", "--out", "rep", "--top", "1", "--meta", "meta.csv", "--group-by", "vehicle"]);
+    report_ok(
+        &w,
+        &[
+            "scan",
+            "--out",
+            "rep",
+            "--top",
+            "1",
+            "--meta",
+            "meta.csv",
+            "--group-by",
+            "vehicle",
+        ],
+    );
     let html = std::fs::read_to_string(w.path("rep/report.html")).unwrap();
     for raw in ["<script", "<img src=x", "<iframe", "<b>bold"] {
         assert!(!html.contains(raw), "{raw} reached the page");
@@ -193,7 +243,10 @@ fn text_from_logs_cannot_inject_markup_or_script() {
         return;
     };
     let dom = dump_dom(&browser, &w.path("rep/report.html"), &w);
-    assert!(!dom.contains("<script") && !dom.contains("<iframe"), "{dom}");
+    assert!(
+        !dom.contains("<script") && !dom.contains("<iframe"),
+        "{dom}"
+    );
     assert_eq!(dom.matches("<img ").count(), html.matches("<img ").count());
     assert!(!dom.contains("src=\"x\""));
 }

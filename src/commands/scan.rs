@@ -5,10 +5,10 @@
 use super::{Ctx, Outcome};
 use crate::fault::FaultConfig;
 use crate::frame::io::{write_csv_df, write_parquet_df};
+use crate::frame::TrajectoryFrame;
 use crate::ingest::detect::DiscoveredKind;
 use crate::ingest::{discover, read_log, ReadOptions};
 use crate::mlcp::{default_model_path, Mlcp, MODEL_ENV};
-use crate::frame::TrajectoryFrame;
 use crate::scan::report::{
     events_frame, logs_frame, render_table, traces_frame, EventTrace, LogEvent, LogRow,
 };

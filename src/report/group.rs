@@ -189,7 +189,10 @@ mod tests {
 
     #[test]
     fn bad_meta_and_fields_are_errors() {
-        assert!(matches!(meta("vehicle\nV1\n"), Err(ReportError::Meta { .. })));
+        assert!(matches!(
+            meta("vehicle\nV1\n"),
+            Err(ReportError::Meta { .. })
+        ));
         let e = meta("log,v\na,1\na,2\n").unwrap_err().to_string();
         assert!(e.contains("appears twice"), "{e}");
         let m = meta("log,vehicle\na,1\n").unwrap();

@@ -167,18 +167,48 @@ fn severity(out: &mut String, r: &Report) {
         i("/severity/near_misses", s.near_misses)
     );
     out.push_str("<table id=\"severity\"><tr><th class=\"t\">quantity</th><th>n</th><th>min</th><th>25 %</th><th>median</th><th>75 %</th><th>max</th><th>mean</th></tr>\n");
-    summary_row(out, "lead time of alerted collisions (s)", "/severity/lead_time_s", &s.lead_time_s);
-    summary_row(out, "closing speed at collision (m/s)", "/severity/closing_speed_mps", &s.closing_speed_mps);
-    summary_row(out, "near misses: smallest gap (m)", "/severity/near_miss_min_gap_m", &s.near_miss_min_gap_m);
-    summary_row(out, "near misses: smallest time-to-collision (s)", "/severity/near_miss_min_ttc_s", &s.near_miss_min_ttc_s);
+    summary_row(
+        out,
+        "lead time of alerted collisions (s)",
+        "/severity/lead_time_s",
+        &s.lead_time_s,
+    );
+    summary_row(
+        out,
+        "closing speed at collision (m/s)",
+        "/severity/closing_speed_mps",
+        &s.closing_speed_mps,
+    );
+    summary_row(
+        out,
+        "near misses: smallest gap (m)",
+        "/severity/near_miss_min_gap_m",
+        &s.near_miss_min_gap_m,
+    );
+    summary_row(
+        out,
+        "near misses: smallest time-to-collision (s)",
+        "/severity/near_miss_min_ttc_s",
+        &s.near_miss_min_ttc_s,
+    );
     out.push_str("</table>\n");
 }
 
 fn fault(out: &mut String, r: &Report) {
     out.push_str("<h2>Fault by rule</h2>\n");
     for (what, rows, share, p) in [
-        ("collisions", &r.fault.collisions, r.fault.collisions_ego_share, "collisions"),
-        ("alerts", &r.fault.alerts, r.fault.alerts_ego_share, "alerts"),
+        (
+            "collisions",
+            &r.fault.collisions,
+            r.fault.collisions_ego_share,
+            "collisions",
+        ),
+        (
+            "alerts",
+            &r.fault.alerts,
+            r.fault.alerts_ego_share,
+            "alerts",
+        ),
     ] {
         let _ = write!(
             out,
@@ -262,12 +292,20 @@ fn header(out: &mut String, r: &Report, title: &str) {
     }
     out.push_str("</table>\n");
     for no in &r.notices {
-        let class = if no.kind == "mixed_models" { "notice mixed" } else { "notice" };
+        let class = if no.kind == "mixed_models" {
+            "notice mixed"
+        } else {
+            "notice"
+        };
         let _ = writeln!(
             out,
             "<div class=\"{class}\" data-notice=\"{}\"><strong>{}</strong> {}</div>",
             esc(&no.kind),
-            if no.kind == "mixed_models" { "MIXED MODEL VERSIONS." } else { "Note." },
+            if no.kind == "mixed_models" {
+                "MIXED MODEL VERSIONS."
+            } else {
+                "Note."
+            },
             esc(&no.message)
         );
     }

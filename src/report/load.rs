@@ -234,7 +234,9 @@ fn read_events_df(dir: &Path) -> Result<(DataFrame, PathBuf), ReportError> {
     if pq.exists() {
         let f = std::fs::File::open(&pq).map_err(|e| table_err(&pq, e))?;
         return Ok((
-            ParquetReader::new(f).finish().map_err(|e| table_err(&pq, e))?,
+            ParquetReader::new(f)
+                .finish()
+                .map_err(|e| table_err(&pq, e))?,
             pq,
         ));
     }
@@ -261,7 +263,11 @@ fn read_events(dir: &Path, scan: usize) -> Result<Vec<EventRec>, ReportError> {
     let other = c.u64s("other_id", true)?;
     let kind = c.strs("kind", true)?;
     let f = |n: &str, req: bool| c.f64s(n, req);
-    let (start, end, peak) = (f("start_t", true)?, f("end_t", true)?, f("peak_score", false)?);
+    let (start, end, peak) = (
+        f("start_t", true)?,
+        f("end_t", true)?,
+        f("peak_score", false)?,
+    );
     let (tc, lead) = (f("collision_t", false)?, f("lead_time_s", false)?);
     let (cs, gap, ttc) = (
         f("closing_speed_mps", false)?,

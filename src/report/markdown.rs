@@ -74,9 +74,14 @@ pub fn render(r: &Report, title: &str, plots: &[(String, String)]) -> String {
         esc(&r.tool_version),
         r.confidence_level * 100.0
     );
-    o.push_str("## Scans\n\n| folder | scorer | model data SHA-256 | threshold |\n|---|---|---|---|\n");
+    o.push_str(
+        "## Scans\n\n| folder | scorer | model data SHA-256 | threshold |\n|---|---|---|---|\n",
+    );
     for s in &r.scans {
-        let sha = s.model_data_sha256.get(..16).unwrap_or(&s.model_data_sha256);
+        let sha = s
+            .model_data_sha256
+            .get(..16)
+            .unwrap_or(&s.model_data_sha256);
         let _ = writeln!(
             o,
             "| {} | {} | `{}` | {} |",
@@ -96,7 +101,11 @@ pub fn render(r: &Report, title: &str, plots: &[(String, String)]) -> String {
     }
     o.push_str("\n## Exposure and rates\n\n");
     if let Some(b) = r.baseline_per_1m {
-        let _ = writeln!(o, "Baseline: {} collisions per million {u}.\n", num(Some(b)));
+        let _ = writeln!(
+            o,
+            "Baseline: {} collisions per million {u}.\n",
+            num(Some(b))
+        );
     }
     let base = r.baseline_per_1m.is_some();
     let _ = write!(
@@ -116,12 +125,31 @@ pub fn render(r: &Report, title: &str, plots: &[(String, String)]) -> String {
         s.collisions, s.collisions_alerted, s.collisions_alerted_1s, s.collisions_alerted_3s, s.near_misses
     );
     o.push_str("| quantity | n | min | 25 % | median | 75 % | max | mean |\n|---|---|---|---|---|---|---|---|\n");
-    summary_row(&mut o, "lead time of alerted collisions (s)", &s.lead_time_s);
-    summary_row(&mut o, "closing speed at collision (m/s)", &s.closing_speed_mps);
-    summary_row(&mut o, "near misses: smallest gap (m)", &s.near_miss_min_gap_m);
-    summary_row(&mut o, "near misses: smallest TTC (s)", &s.near_miss_min_ttc_s);
+    summary_row(
+        &mut o,
+        "lead time of alerted collisions (s)",
+        &s.lead_time_s,
+    );
+    summary_row(
+        &mut o,
+        "closing speed at collision (m/s)",
+        &s.closing_speed_mps,
+    );
+    summary_row(
+        &mut o,
+        "near misses: smallest gap (m)",
+        &s.near_miss_min_gap_m,
+    );
+    summary_row(
+        &mut o,
+        "near misses: smallest TTC (s)",
+        &s.near_miss_min_ttc_s,
+    );
     o.push_str("\n## Fault by rule\n\n| events | rule | ego | other | unclear | total | ego share |\n|---|---|---|---|---|---|---|\n");
-    for (what, rows) in [("collisions", &r.fault.collisions), ("alerts", &r.fault.alerts)] {
+    for (what, rows) in [
+        ("collisions", &r.fault.collisions),
+        ("alerts", &r.fault.alerts),
+    ] {
         for row in rows.iter() {
             let _ = writeln!(
                 o,

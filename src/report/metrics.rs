@@ -347,9 +347,9 @@ pub fn build(set: &ScanSet, o: &ReportOptions) -> Report {
     let (mixed, mn) = model_notices(&set.scans);
     notices.extend(mn);
     if let Some(GroupBy::Meta { .. }) = &o.group_by {
-        let unmapped = groups.get(super::group::UNMAPPED).map_or(0, |a| {
-            a.logs.read + a.logs.failed + a.logs.skipped
-        });
+        let unmapped = groups
+            .get(super::group::UNMAPPED)
+            .map_or(0, |a| a.logs.read + a.logs.failed + a.logs.skipped);
         if unmapped > 0 {
             notices.push(notice(
                 "unmapped_logs",

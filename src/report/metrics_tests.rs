@@ -87,7 +87,11 @@ fn fleet_exposure_counts_and_rates() {
     assert!((f.exposure.km - 200.0).abs() < 1e-12);
     assert_eq!(f.exposure.actors_met, 9);
     assert_eq!(
-        (f.counts.alerts, f.counts.collisions, f.counts.at_fault_collisions),
+        (
+            f.counts.alerts,
+            f.counts.collisions,
+            f.counts.at_fault_collisions
+        ),
         (2, 2, 1)
     );
     assert_eq!(f.counts.alerted_collisions, 1);
@@ -200,5 +204,8 @@ fn empty_failed_zero_exposure_and_mixed_models_are_notices_not_nans() {
     let r = build(&mixed, &ReportOptions::default());
     assert!(r.mixed_models);
     let n = r.notices.iter().find(|n| n.kind == "mixed_models").unwrap();
-    assert!(n.message.contains("s1") && n.message.contains("s2"), "{n:?}");
+    assert!(
+        n.message.contains("s1") && n.message.contains("s2"),
+        "{n:?}"
+    );
 }

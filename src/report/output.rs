@@ -105,22 +105,44 @@ fn draw_plots(
     let mut list = Vec::new();
     render(&RatePlot::new(report), &plots, "rates")?;
     let cap = "Alert and collision rates with 95 % CI per group".to_string();
-    images.rates = Some(read_png(&plots.join("rates.png"), "plot-rates", cap.clone())?);
+    images.rates = Some(read_png(
+        &plots.join("rates.png"),
+        "plot-rates",
+        cap.clone(),
+    )?);
     list.push((cap, "plots/rates.png".into()));
     let (rows, total) = timeline_rows(set);
     if !rows.is_empty() {
         let title = if total > rows.len() {
-            format!("Events per log ({} of {total} logs with events, most events)", rows.len())
+            format!(
+                "Events per log ({} of {total} logs with events, most events)",
+                rows.len()
+            )
         } else {
             "Events per log".to_string()
         };
-        render(&TimelinePlot { rows, title: title.clone() }, &plots, "timeline")?;
-        images.timeline = Some(read_png(&plots.join("timeline.png"), "plot-timeline", title.clone())?);
+        render(
+            &TimelinePlot {
+                rows,
+                title: title.clone(),
+            },
+            &plots,
+            "timeline",
+        )?;
+        images.timeline = Some(read_png(
+            &plots.join("timeline.png"),
+            "plot-timeline",
+            title.clone(),
+        )?);
         list.push((title, "plots/timeline.png".into()));
     }
     render(&LeadTimePlot { report }, &plots, "lead_time")?;
     let cap = "Lead time of alerted collisions".to_string();
-    images.lead_time = Some(read_png(&plots.join("lead_time.png"), "plot-lead-time", cap.clone())?);
+    images.lead_time = Some(read_png(
+        &plots.join("lead_time.png"),
+        "plot-lead-time",
+        cap.clone(),
+    )?);
     list.push((cap, "plots/lead_time.png".into()));
     let traces = worst_traces(report, dirs)?;
     let drawn: Vec<Result<(usize, Image), ReportError>> = report
@@ -130,9 +152,24 @@ fn draw_plots(
         .map(|(e, trace)| {
             let stem = format!("event_{:02}", e.rank);
             let threshold = report.scans.get(e.scan).and_then(|s| s.threshold);
-            render(&EventPlot { event: e, trace, threshold }, &plots, &stem)?;
+            render(
+                &EventPlot {
+                    event: e,
+                    trace,
+                    threshold,
+                },
+                &plots,
+                &stem,
+            )?;
             let cap = format!("#{} {} in {} (event {})", e.rank, e.kind, e.log, e.event);
-            Ok((e.rank, read_png(&plots.join(format!("{stem}.png")), &format!("event-{}", e.rank), cap)?))
+            Ok((
+                e.rank,
+                read_png(
+                    &plots.join(format!("{stem}.png")),
+                    &format!("event-{}", e.rank),
+                    cap,
+                )?,
+            ))
         })
         .collect();
     for d in drawn {
@@ -163,7 +200,9 @@ pub fn write_report(
     } else {
         (Images::default(), Vec::new())
     };
-    written.files.extend(plots.iter().map(|(_, f)| PathBuf::from(f)));
+    written
+        .files
+        .extend(plots.iter().map(|(_, f)| PathBuf::from(f)));
     let mut put = |name: &str, text: String| -> Result<(), ReportError> {
         let p = out.join(name);
         std::fs::write(&p, text).map_err(|e| io(&p, e))?;

@@ -158,7 +158,11 @@ fn rate_panel<DB: DrawingBackend>(
         let y = (n - 1 - i) as f64;
         let r = rate(g);
         let (Some(v), Some(lo), Some(hi)) = (r.value, r.lo, r.hi) else {
-            let note = Text::new("no exposure", (0.0, y), (FONT, 14).into_font().color(&BLACK));
+            let note = Text::new(
+                "no exposure",
+                (0.0, y),
+                (FONT, 14).into_font().color(&BLACK),
+            );
             chart.draw_series([note]).map_err(err)?;
             continue;
         };
@@ -248,7 +252,9 @@ impl Chart for TimelinePlot {
             .y_labels(n.max(2) * 2 + 1)
             .y_label_formatter(&label)
             .x_label_formatter(&|x| compact(*x))
-            .x_desc("time in log (s); orange: alert (first to last alerting window), red ×: collision")
+            .x_desc(
+                "time in log (s); orange: alert (first to last alerting window), red ×: collision",
+            )
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 16))
             .draw()
@@ -322,7 +328,10 @@ impl Chart for LeadTimePlot<'_> {
             .map_err(err)?;
         chart
             .draw_series(bins.iter().map(|b| {
-                Rectangle::new([(b.lo, 0.0), (b.hi, b.count as f64)], COLLISION.mix(0.7).filled())
+                Rectangle::new(
+                    [(b.lo, 0.0), (b.hi, b.count as f64)],
+                    COLLISION.mix(0.7).filled(),
+                )
             }))
             .map_err(err)?;
         let dash = (0..20).map(|k| {

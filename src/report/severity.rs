@@ -192,8 +192,7 @@ fn worse(a: &EventRec, b: &EventRec) -> Ordering {
         if a.collision {
             cmp_opt(a.closing_speed_mps, b.closing_speed_mps, true)
         } else {
-            cmp_opt(a.min_ttc_s, b.min_ttc_s, false)
-                .then(cmp_opt(a.peak_score, b.peak_score, true))
+            cmp_opt(a.min_ttc_s, b.min_ttc_s, false).then(cmp_opt(a.peak_score, b.peak_score, true))
         }
     })
 }

@@ -250,7 +250,10 @@ mod tests {
         // 90 %: k = 0 → −ln 0.05; k = 3 → [0.8177, 7.7537].
         assert!(close(garwood(0, 0.9).1, -(0.05f64).ln(), 1e-9));
         let (l, h) = garwood(3, 0.9);
-        assert!(close(l, 0.817_691, 1e-5) && close(h, 7.753_657, 1e-5), "{l} {h}");
+        assert!(
+            close(l, 0.817_691, 1e-5) && close(h, 7.753_657, 1e-5),
+            "{l} {h}"
+        );
     }
 
     #[test]
@@ -290,7 +293,10 @@ mod tests {
         let s = summarize([4.0, 1.0, 3.0, 2.0, f64::NAN]);
         assert_eq!(s.n, 4);
         assert_eq!((s.min, s.max, s.mean), (Some(1.0), Some(4.0), Some(2.5)));
-        assert_eq!((s.p25, s.median, s.p75), (Some(1.75), Some(2.5), Some(3.25)));
+        assert_eq!(
+            (s.p25, s.median, s.p75),
+            (Some(1.75), Some(2.5), Some(3.25))
+        );
         assert_eq!(summarize([]), Summary::default());
         assert_eq!(summarize([7.0]).median, Some(7.0));
     }

@@ -105,7 +105,11 @@ impl EventPlot<'_> {
         }
         let t_event = self.event_time();
         let i_event = (0..tr.t.len())
-            .min_by(|&a, &b| (tr.t[a] - t_event).abs().total_cmp(&(tr.t[b] - t_event).abs()))
+            .min_by(|&a, &b| {
+                (tr.t[a] - t_event)
+                    .abs()
+                    .total_cmp(&(tr.t[b] - t_event).abs())
+            })
             .unwrap_or(0);
         for (poses, color, label) in [(&ego, EGO, "ego"), (&other, OTHER, "other")] {
             let path = poses.iter().map(|p| (p[0], p[1]));
@@ -113,7 +117,9 @@ impl EventPlot<'_> {
                 .draw_series(LineSeries::new(path, color.stroke_width(2)))
                 .map_err(err)?
                 .label(format!("{label} (boxes every 1 s, solid at the event)"))
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
+                });
             let mut last = f64::NEG_INFINITY;
             for (i, p) in poses.iter().enumerate() {
                 if tr.t[i] - last >= 1.0 - 1e-6 {
@@ -184,13 +190,20 @@ impl EventPlot<'_> {
             match s {
                 Some(s) => run.push((*t, *s)),
                 None if !run.is_empty() => {
-                    chart.draw_series(LineSeries::new(run.drain(..), SCORE.stroke_width(2))).map_err(err)?;
+                    chart
+                        .draw_series(LineSeries::new(run.drain(..), SCORE.stroke_width(2)))
+                        .map_err(err)?;
                 }
                 None => {}
             }
         }
-        chart.draw_series(LineSeries::new(run, SCORE.stroke_width(2))).map_err(err)?;
-        let dots = tr.t.iter().zip(&tr.score).filter_map(|(t, s)| s.map(|s| Circle::new((*t, s), 3, SCORE.filled())));
+        chart
+            .draw_series(LineSeries::new(run, SCORE.stroke_width(2)))
+            .map_err(err)?;
+        let dots =
+            tr.t.iter()
+                .zip(&tr.score)
+                .filter_map(|(t, s)| s.map(|s| Circle::new((*t, s), 3, SCORE.filled())));
         chart.draw_series(dots).map_err(err)?;
         Ok(())
     }

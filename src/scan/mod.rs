@@ -301,9 +301,8 @@ pub fn scan_frame(
         let tr = &tracks[i];
         exposure::exposure(tr.t, tr.x, tr.y, MAX_DISTANCE_GAP_S)
     });
-    let (distance_m, driven_s) = driven.fold((0.0, 0.0), |(d, s), e| {
-        (d + e.distance_m, s + e.time_s)
-    });
+    let (distance_m, driven_s) =
+        driven.fold((0.0, 0.0), |(d, s), e| (d + e.distance_m, s + e.time_s));
     Ok(LogScan {
         events,
         egos: egos.iter().map(|&i| tracks[i].actor_id).collect(),
