@@ -120,13 +120,13 @@ fn group_row(out: &mut String, p: &str, g: &GroupStats, baseline: bool) {
 fn rates_table(out: &mut String, r: &Report) {
     let u = esc(&r.units);
     let base = r.baseline_per_1m.is_some();
-    let _ = write!(
+    let _ = writeln!(
         out,
         "<table id=\"rates\"><tr><th class=\"t\">group</th><th>logs read</th><th>logs failed</th>\
          <th>hours</th><th>{u}</th><th>actors met</th><th>alerts</th><th>collisions</th>\
          <th>ego at fault</th><th>alerts / 1,000 {u} [95 % CI]</th><th>alerts / h [95 % CI]</th>\
          <th>collisions / million {u} [95 % CI]</th><th>at-fault collisions / million {u} [95 % CI]</th>\
-         <th>note</th>{}</tr>\n",
+         <th>note</th>{}</tr>",
         if base {
             "<th>collision rate ratio to baseline [95 % CI]</th><th>at-fault ratio to baseline [95 % CI]</th>"
         } else {
@@ -141,9 +141,9 @@ fn rates_table(out: &mut String, r: &Report) {
 }
 
 fn summary_row(out: &mut String, label: &str, p: &str, s: &Summary) {
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "<tr><td class=\"t\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+        "<tr><td class=\"t\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
         esc(label),
         i(&format!("{p}/n"), s.n as u64),
         n(&format!("{p}/min"), s.min),
@@ -157,9 +157,9 @@ fn summary_row(out: &mut String, label: &str, p: &str, s: &Summary) {
 
 fn severity(out: &mut String, r: &Report) {
     let s = &r.severity;
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "<h2>Severity</h2><p>{} collisions, {} preceded by an alert ({} at least 1 s ahead, {} at least 3 s ahead); {} alerts without a collision (near misses).</p>\n",
+        "<h2>Severity</h2><p>{} collisions, {} preceded by an alert ({} at least 1 s ahead, {} at least 3 s ahead); {} alerts without a collision (near misses).</p>",
         i("/severity/collisions", s.collisions),
         i("/severity/collisions_alerted", s.collisions_alerted),
         i("/severity/collisions_alerted_1s", s.collisions_alerted_1s),
@@ -217,9 +217,9 @@ fn fault(out: &mut String, r: &Report) {
         );
         for (k, row) in rows.iter().enumerate() {
             let q = format!("/fault/{p}/{k}");
-            let _ = write!(
+            let _ = writeln!(
                 out,
-                "<tr><td class=\"t\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                "<tr><td class=\"t\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 esc(&row.rule),
                 i(&format!("{q}/ego"), row.ego),
                 i(&format!("{q}/other"), row.other),
@@ -241,9 +241,9 @@ fn worst(out: &mut String, r: &Report, images: &Images) {
         } else {
             "no trace".into()
         };
-        let _ = write!(
+        let _ = writeln!(
             out,
-            "<tr><td>{}</td><td class=\"t\">{}</td><td>{}</td><td class=\"t\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"t\">{}</td><td class=\"t\">{}</td><td class=\"t\">{}</td></tr>\n",
+            "<tr><td>{}</td><td class=\"t\">{}</td><td>{}</td><td class=\"t\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"t\">{}</td><td class=\"t\">{}</td><td class=\"t\">{}</td></tr>",
             i(&format!("{p}/rank"), e.rank as u64),
             esc(&e.log),
             i(&format!("{p}/event"), e.event),
@@ -277,13 +277,13 @@ fn header(out: &mut String, r: &Report, title: &str) {
         t = esc(title),
         v = esc(&r.tool_version),
         u = esc(&r.units),
-        lvl = format!("{:.0}", r.confidence_level * 100.0)
+        lvl = (r.confidence_level * 100.0).round()
     );
     out.push_str("<h2>Scans</h2><table id=\"scans\"><tr><th class=\"t\">folder</th><th class=\"t\">scorer</th><th class=\"t\">model data SHA-256</th><th>threshold</th></tr>\n");
     for (k, s) in r.scans.iter().enumerate() {
-        let _ = write!(
+        let _ = writeln!(
             out,
-            "<tr><td class=\"t\">{}</td><td class=\"t\">{}</td><td class=\"t\"><code>{}</code></td><td>{}</td></tr>\n",
+            "<tr><td class=\"t\">{}</td><td class=\"t\">{}</td><td class=\"t\"><code>{}</code></td><td>{}</td></tr>",
             esc(&s.dir),
             esc(&s.scorer),
             esc(s.model_data_sha256.get(..16).unwrap_or(&s.model_data_sha256)),

@@ -33,8 +33,11 @@ fn io(path: &Path, e: std::io::Error) -> ReportError {
     }
 }
 
+/// Events of one log on the timeline: (start, end, is collision).
+type Spans = Vec<(f64, f64, bool)>;
+
 fn timeline_rows(set: &ScanSet) -> (Vec<TimelineRow>, usize) {
-    let mut by: HashMap<(usize, &str), Vec<(f64, f64, bool)>> = HashMap::new();
+    let mut by: HashMap<(usize, &str), Spans> = HashMap::new();
     for e in &set.events {
         let span = if e.collision {
             (e.collision_t.unwrap_or(e.start_t), e.end_t, true)
@@ -44,7 +47,7 @@ fn timeline_rows(set: &ScanSet) -> (Vec<TimelineRow>, usize) {
         by.entry((e.scan, e.log.as_str())).or_default().push(span);
     }
     let total = by.len();
-    let mut rows: Vec<((usize, &str), Vec<(f64, f64, bool)>)> = by.into_iter().collect();
+    let mut rows: Vec<((usize, &str), Spans)> = by.into_iter().collect();
     rows.sort_by(|a, b| b.1.len().cmp(&a.1.len()).then(a.0.cmp(&b.0)));
     rows.truncate(MAX_TIMELINE_LOGS);
     let multi = set.scans.len() > 1;

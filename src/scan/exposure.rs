@@ -31,7 +31,8 @@ pub fn exposure(t: &[f64], x: &[f64], y: &[f64], max_gap_s: f64) -> Exposure {
     let mut anchor = 0;
     for i in 1..n {
         let dt = t[i] - t[i - 1];
-        if !(dt <= max_gap_s) {
+        // A NaN step counts as a gap.
+        if dt.is_nan() || dt > max_gap_s {
             out.distance_m += dist(anchor, i - 1);
             anchor = i;
             continue;

@@ -162,7 +162,7 @@ pub fn traces_frame(traces: &[EventTrace]) -> PolarsResult<DataFrame> {
     let mut event = Vec::with_capacity(n);
     let mut t = Vec::with_capacity(n);
     let mut score = Vec::with_capacity(n);
-    let mut pose: Vec<Vec<f64>> = vec![Vec::with_capacity(n); 10];
+    let mut pose: Vec<Vec<f64>> = (0..10).map(|_| Vec::with_capacity(n)).collect();
     for tr in traces {
         for p in &tr.points {
             log.push(tr.log.clone());
