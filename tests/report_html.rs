@@ -238,6 +238,27 @@ fn text_from_logs_cannot_inject_markup_or_script() {
     assert!(html.contains("broken&#39;&quot;&amp;.csv"));
     let md = std::fs::read_to_string(w.path("rep/report.md")).unwrap();
     assert!(!md.contains("<script") && md.contains("&lt;script&gt;"));
+    // A forged scan folder: markup in the scorer name, the rule and the evidence.
+    w.write(
+        "forged/logs.csv",
+        "log,status,driven_s,distance_km,n_actors\na.csv,ok,60,1.5,3\n",
+    );
+    w.write(
+        "forged/summary.json",
+        r#"{"scorer":"<svg onload=alert(4)>","threshold":0.5}"#,
+    );
+    w.write(
+        "forged/events.csv",
+        "log,ego_id,other_id,kind,start_t,end_t,at_fault,rule,evidence\n\
+         a.csv,0,1,collision,1,1,ego,<u>rule</u>,\"<script>alert(5)</script>\"\n",
+    );
+    report_ok(&w, &["forged", "--out", "rep2", "--top", "1"]);
+    let forged = std::fs::read_to_string(w.path("rep2/report.html")).unwrap();
+    for raw in ["<svg", "<script", "<u>"] {
+        assert!(!forged.contains(raw), "{raw} reached the page");
+    }
+    assert!(forged.contains("&lt;script&gt;alert(5)&lt;/script&gt;"));
+    assert!(forged.contains("&lt;svg onload=alert(4)&gt;"));
     // The browser's own view: no script or frame element, only the report's own images.
     let Some(browser) = require_chromium() else {
         return;

@@ -139,11 +139,21 @@ fn log_events(
     let lead = scorer.timing().lead_s;
     let mut events = Vec::with_capacity(scan.events.len());
     let mut traces = Vec::with_capacity(scan.events.len());
+    // First contact per pair (events of one pair are adjacent).
+    let mut contact_of: Option<((u64, u64), Option<f64>)> = None;
     for (i, event) in scan.events.into_iter().enumerate() {
         let number = i as u64 + 1;
         let (sev, points) = match (frame.track(event.ego_id), frame.track(event.other_id)) {
             (Some(e), Some(o)) => {
-                let contact = collision::first_contact(&e, &o, settings.contact_step_s);
+                let pair = (event.ego_id, event.other_id);
+                let contact = match contact_of {
+                    Some((p, c)) if p == pair => c,
+                    _ => {
+                        let c = collision::first_contact(&e, &o, settings.contact_step_s);
+                        contact_of = Some((pair, c));
+                        c
+                    }
+                };
                 (
                     severity(&event, lead, &e, &o),
                     trace(&event, &e, &o, contact, scorer, settings),

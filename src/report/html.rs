@@ -25,6 +25,9 @@ pub struct Images {
     pub events: Vec<(usize, Image)>,
 }
 
+/// Evidence longer than this is cut in the page (report.json has all of it).
+const MAX_EVIDENCE_CHARS: usize = 600;
+
 const CSS: &str = "body{font-family:sans-serif;margin:2em;max-width:1300px;color:#222}\
 table{border-collapse:collapse;margin:0.5em 0 1.5em}td,th{border:1px solid #bbb;padding:3px 7px;\
 text-align:right}th{background:#eee}td.t,th.t{text-align:left}.notice{background:#fff3cd;\
@@ -259,6 +262,17 @@ fn worst(out: &mut String, r: &Report, images: &Images) {
             esc(&e.at_fault),
             esc(&e.rule),
             link
+        );
+    }
+    out.push_str("</table>\n");
+    out.push_str("<h3>Evidence of the fault rules</h3>\n<table id=\"evidence\"><tr><th>rank</th><th class=\"t\">evidence</th></tr>\n");
+    for e in &r.worst_events {
+        let ev: String = e.evidence.chars().take(MAX_EVIDENCE_CHARS).collect();
+        let _ = writeln!(
+            out,
+            "<tr><td>{}</td><td class=\"t\"><code>{}</code></td></tr>",
+            e.rank,
+            esc(&ev)
         );
     }
     out.push_str("</table>\n");

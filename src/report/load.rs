@@ -66,6 +66,8 @@ pub struct EventRec {
     pub closing_speed_mps: Option<f64>,
     pub min_gap_m: Option<f64>,
     pub min_ttc_s: Option<f64>,
+    /// The fault rules' evidence (JSON text from the scan).
+    pub evidence: String,
 }
 
 /// Everything loaded from the scan folders.
@@ -275,6 +277,7 @@ fn read_events(dir: &Path, scan: usize) -> Result<Vec<EventRec>, ReportError> {
         f("min_ttc_s", false)?,
     );
     let (fault, rule) = (c.strs("at_fault", false)?, c.strs("rule", false)?);
+    let evidence = c.strs("evidence", false)?;
     let mut seen: HashMap<String, u64> = HashMap::new();
     let mut out = Vec::with_capacity(df.height());
     for i in 0..df.height() {
@@ -313,6 +316,7 @@ fn read_events(dir: &Path, scan: usize) -> Result<Vec<EventRec>, ReportError> {
             closing_speed_mps: cs[i],
             min_gap_m: gap[i],
             min_ttc_s: ttc[i],
+            evidence: evidence[i].clone().unwrap_or_default(),
         });
     }
     Ok(out)

@@ -49,6 +49,7 @@ fn event(scan: usize, log: &str, collision: bool, fault: &str, lead: Option<f64>
         closing_speed_mps: collision.then_some(5.0),
         min_gap_m: Some(0.5),
         min_ttc_s: Some(1.2),
+        evidence: r#"{"blame_t":0.5}"#.into(),
     }
 }
 

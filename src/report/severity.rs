@@ -171,6 +171,8 @@ pub struct WorstEvent {
     pub min_ttc_s: Option<f64>,
     pub at_fault: String,
     pub rule: String,
+    /// The fault rules' evidence (JSON text from the scan).
+    pub evidence: String,
     /// The event's plot (PNG, relative to the report folder), when drawn.
     pub plot: Option<String>,
 }
@@ -230,6 +232,7 @@ pub fn worst_events(set: &ScanSet, groups: &[Option<String>], n: usize) -> Vec<W
                 min_ttc_s: e.min_ttc_s,
                 at_fault: e.at_fault.clone(),
                 rule: e.rule.clone(),
+                evidence: e.evidence.clone(),
                 plot: None,
             }
         })
