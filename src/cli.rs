@@ -50,6 +50,8 @@ pub enum Command {
     Samples(commands::samples::SamplesArgs),
     /// Risk report over scan results: exposure, rates with 95 % CIs, severity, fault, plots, HTML.
     Report(commands::report::ReportArgs),
+    /// Query scan outputs with SQL: tables `events`, `logs` and `frames`.
+    Sql(commands::sql::SqlArgs),
 }
 
 #[cfg(test)]

@@ -30,3 +30,4 @@ pub mod mlcp;
 pub mod report;
 pub mod scan;
 pub mod sim;
+pub mod sql;

@@ -8,6 +8,7 @@ pub mod inspect;
 pub mod report;
 pub mod samples;
 pub mod scan;
+pub mod sql;
 pub mod train;
 
 use crate::cli::{Cli, Command};
@@ -91,5 +92,6 @@ pub fn dispatch(ctx: &Ctx, command: &Command) -> anyhow::Result<Outcome> {
         Command::Scan(a) => scan::run(ctx, a),
         Command::Samples(a) => samples::run(ctx, a),
         Command::Report(a) => report::run(ctx, a),
+        Command::Sql(a) => sql::run(ctx, a),
     }
 }
