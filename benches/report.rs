@@ -13,7 +13,8 @@ use mlcp_audit::report::load::load_scans;
 use mlcp_audit::report::output::{write_report, Formats};
 use mlcp_audit::report::{build, ReportOptions};
 use mlcp_audit::scan::report::{
-    events_frame, logs_frame, traces_frame, EventTrace, LogEvent, LogRow,
+    events_frame_detailed, logs_frame_detailed, traces_frame, EventDetail, EventTrace, LogEvent,
+    LogRow,
 };
 use mlcp_audit::scan::severity::{Severity, TracePoint};
 use mlcp_audit::scan::{Event, EventKind};
@@ -77,6 +78,7 @@ fn write_scan(dir: &Path) {
     std::fs::create_dir_all(dir).unwrap();
     let mut rng = StdRng::seed_from_u64(11);
     let (mut rows, mut events, mut traces) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut details, mut driven) = (Vec::new(), Vec::new());
     for i in 0..N_LOGS {
         let log = format!("fleet/vehicle_{:02}/drive_{i:05}.mcap", i % 50);
         let failed = i % 500 == 7;
@@ -118,8 +120,10 @@ fn write_scan(dir: &Path) {
             });
             events.push(LogEvent {
                 log: log.clone(),
-                number: k as u64 + 1,
                 event: ev.clone(),
+            });
+            details.push(EventDetail {
+                number: k as u64 + 1,
                 severity: *sev,
             });
         }
@@ -135,14 +139,16 @@ fn write_scan(dir: &Path) {
             },
             duration_s: (!failed).then_some(600.0),
             distance_km: (!failed).then(|| rng.gen_range(5.0..20.0)),
-            driven_s: (!failed).then_some(600.0),
             n_actors: (!failed).then(|| rng.gen_range(2..40)),
             n_alerts,
             n_collisions: evs.len() as u64 - n_alerts,
         });
+        driven.push((!failed).then_some(600.0));
     }
-    write_parquet_df(&events_frame(&events).unwrap(), &dir.join("events.parquet")).unwrap();
-    write_csv_df(&logs_frame(&rows).unwrap(), &dir.join("logs.csv")).unwrap();
+    let events = events_frame_detailed(&events, Some(&details)).unwrap();
+    write_parquet_df(&events, &dir.join("events.parquet")).unwrap();
+    let logs = logs_frame_detailed(&rows, Some(&driven)).unwrap();
+    write_csv_df(&logs, &dir.join("logs.csv")).unwrap();
     write_parquet_df(&traces_frame(&traces).unwrap(), &dir.join("traces.parquet")).unwrap();
     let summary = serde_json::json!({
         "scorer": "mlcp:default", "threshold": 0.86,

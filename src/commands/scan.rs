@@ -10,7 +10,8 @@ use crate::ingest::detect::DiscoveredKind;
 use crate::ingest::{discover, read_log, ReadOptions};
 use crate::mlcp::{default_model_path, Mlcp, MODEL_ENV};
 use crate::scan::report::{
-    events_frame, logs_frame, render_table, traces_frame, EventTrace, LogEvent, LogRow,
+    events_frame_detailed, logs_frame_detailed, render_table, traces_frame, EventDetail,
+    EventTrace, LogEvent, LogRow,
 };
 use crate::scan::severity::{severity, trace};
 use crate::scan::{
@@ -18,6 +19,7 @@ use crate::scan::{
 };
 use anyhow::Context;
 use rayon::prelude::*;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -123,9 +125,27 @@ const WORKER_STACK_BYTES: usize = 16 << 20;
 /// What one worker returns for one file.
 struct FileResult {
     row: LogRow,
+    /// The ego's time covered (s), for `driven_s`.
+    driven_s: Option<f64>,
     events: Vec<LogEvent>,
+    details: Vec<EventDetail>,
     traces: Vec<EventTrace>,
 }
+
+impl FileResult {
+    fn failed(row: LogRow) -> Self {
+        FileResult {
+            row,
+            driven_s: None,
+            events: Vec::new(),
+            details: Vec::new(),
+            traces: Vec::new(),
+        }
+    }
+}
+
+/// A log's events with their details and traces.
+type Numbered = (Vec<LogEvent>, Vec<EventDetail>, Vec<EventTrace>);
 
 /// Numbers the events of one log (1-based, in `LogScan.events` order), with their severity and
 /// trace, read from the frame while it is still in memory.
@@ -135,9 +155,10 @@ fn log_events(
     scan: LogScan,
     scorer: &dyn WindowScorer,
     settings: &ScanSettings,
-) -> (Vec<LogEvent>, Vec<EventTrace>) {
+) -> Numbered {
     let lead = scorer.timing().lead_s;
     let mut events = Vec::with_capacity(scan.events.len());
+    let mut details = Vec::with_capacity(scan.events.len());
     let mut traces = Vec::with_capacity(scan.events.len());
     // First contact per pair (events of one pair are adjacent).
     let mut contact_of: Option<((u64, u64), Option<f64>)> = None;
@@ -168,12 +189,14 @@ fn log_events(
         });
         events.push(LogEvent {
             log: name.to_string(),
-            number,
             event,
+        });
+        details.push(EventDetail {
+            number,
             severity: sev,
         });
     }
-    (events, traces)
+    (events, details, traces)
 }
 
 fn scan_file(
@@ -191,7 +214,6 @@ fn scan_file(
         error: String::new(),
         duration_s: None,
         distance_km: None,
-        driven_s: None,
         n_actors: None,
         n_alerts: 0,
         n_collisions: 0,
@@ -200,11 +222,7 @@ fn scan_file(
         Ok(l) => l,
         Err(e) => {
             row.error = e.kind.to_string();
-            return FileResult {
-                row,
-                events: Vec::new(),
-                traces: Vec::new(),
-            };
+            return FileResult::failed(row);
         }
     };
     row.format = log.meta.format.to_string();
@@ -214,24 +232,22 @@ fn scan_file(
             row.status = "ok".into();
             row.duration_s = Some(s.duration_s);
             row.distance_km = Some(s.distance_km);
-            row.driven_s = Some(s.driven_s);
             row.n_actors = Some(s.n_actors as u64);
             row.n_alerts = s.n_alerts() as u64;
             row.n_collisions = s.n_collisions() as u64;
-            let (events, traces) = log_events(&name, &log.frame, s, scorer, settings);
+            let driven_s = Some(s.driven_s);
+            let (events, details, traces) = log_events(&name, &log.frame, s, scorer, settings);
             FileResult {
                 row,
+                driven_s,
                 events,
+                details,
                 traces,
             }
         }
         Err(e) => {
             row.error = e.to_string();
-            FileResult {
-                row,
-                events: Vec::new(),
-                traces: Vec::new(),
-            }
+            FileResult::failed(row)
         }
     }
 }
@@ -273,7 +289,6 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
             error,
             duration_s: None,
             distance_km: None,
-            driven_s: None,
             n_actors: None,
             n_alerts: 0,
             n_collisions: 0,
@@ -309,14 +324,21 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
     });
     pb.finish_and_clear();
     let mut events: Vec<LogEvent> = Vec::new();
+    let mut details: Vec<EventDetail> = Vec::new();
     let mut traces: Vec<EventTrace> = Vec::new();
+    let mut driven: HashMap<String, f64> = HashMap::new();
     let n_scanned = results.len();
     for r in results {
+        if let Some(d) = r.driven_s {
+            driven.insert(r.row.log.clone(), d);
+        }
         rows.push(r.row);
         events.extend(r.events);
+        details.extend(r.details);
         traces.extend(r.traces);
     }
     rows.sort_by(|a, b| a.log.cmp(&b.log));
+    let driven_s: Vec<Option<f64>> = rows.iter().map(|r| driven.get(&r.log).copied()).collect();
     let elapsed = started.elapsed().as_secs_f64();
     let stats = RunStats {
         elapsed_s: elapsed,
@@ -325,7 +347,9 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
     };
     let tables = Tables {
         events: &events,
+        details: &details,
         rows: &rows,
+        driven_s: &driven_s,
         traces: &traces,
     };
     write_outputs(args, &tables, &choice, &settings, &fault, &stats)?;
@@ -347,7 +371,9 @@ struct RunStats {
 /// What the scan writes.
 struct Tables<'a> {
     events: &'a [LogEvent],
+    details: &'a [EventDetail],
     rows: &'a [LogRow],
+    driven_s: &'a [Option<f64>],
     traces: &'a [EventTrace],
 }
 
@@ -363,13 +389,16 @@ fn write_outputs(
     let out = &args.out;
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create --out {}", out.display()))?;
-    let ev = events_frame(events)?;
+    let ev = events_frame_detailed(events, Some(tables.details))?;
     write_csv_df(&ev, &out.join("events.csv"))
         .with_context(|| format!("writing {}", out.join("events.csv").display()))?;
     write_parquet_df(&ev, &out.join("events.parquet"))
         .with_context(|| format!("writing {}", out.join("events.parquet").display()))?;
-    write_csv_df(&logs_frame(rows)?, &out.join("logs.csv"))
-        .with_context(|| format!("writing {}", out.join("logs.csv").display()))?;
+    write_csv_df(
+        &logs_frame_detailed(rows, Some(tables.driven_s))?,
+        &out.join("logs.csv"),
+    )
+    .with_context(|| format!("writing {}", out.join("logs.csv").display()))?;
     write_parquet_df(&traces_frame(tables.traces)?, &out.join("traces.parquet"))
         .with_context(|| format!("writing {}", out.join("traces.parquet").display()))?;
     let count = |s: &str| rows.iter().filter(|r| r.status == s).count();
@@ -394,7 +423,7 @@ fn write_outputs(
         },
         "duration_h": rows.iter().filter_map(|r| r.duration_s).sum::<f64>() / 3600.0,
         "distance_km": rows.iter().filter_map(|r| r.distance_km).sum::<f64>(),
-        "driven_h": rows.iter().filter_map(|r| r.driven_s).sum::<f64>() / 3600.0,
+        "driven_h": tables.driven_s.iter().flatten().sum::<f64>() / 3600.0,
         "scorer": choice.scorer.name(),
         "model_path": choice.model_path.as_ref().map(|p| p.display().to_string()),
         "model_card": choice.card,

@@ -17,21 +17,36 @@ pub struct LogRow {
     pub error: String,
     pub duration_s: Option<f64>,
     pub distance_km: Option<f64>,
-    /// Time covered by the ego's samples, gaps > 1 s left out (s).
-    pub driven_s: Option<f64>,
     pub n_actors: Option<u64>,
     pub n_alerts: u64,
     pub n_collisions: u64,
 }
 
-/// An event with the log it came from, its number in the log (1-based, in the order of
-/// `LogScan.events`) and its severity.
+/// An event with the log it came from.
 #[derive(Clone, Debug)]
 pub struct LogEvent {
     pub log: String,
-    pub number: u64,
     pub event: Event,
+}
+
+/// What the scan knows about an event beyond [`LogEvent`]: its number in the log (1-based, in
+/// the order of `LogScan.events`) and its severity (read from the frame).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventDetail {
+    pub number: u64,
     pub severity: Severity,
+}
+
+/// Event numbers by order within each log (the numbering when no details are given).
+fn numbers_in_order(rows: &[LogEvent]) -> Vec<u64> {
+    let mut seen: std::collections::HashMap<&str, u64> = std::collections::HashMap::new();
+    rows.iter()
+        .map(|r| {
+            let n = seen.entry(r.log.as_str()).or_insert(0);
+            *n += 1;
+            *n
+        })
+        .collect()
 }
 
 /// An event's trace (`traces.parquet`): the log, the event's number, and its points.
@@ -42,8 +57,26 @@ pub struct EventTrace {
     pub points: Vec<TracePoint>,
 }
 
-/// The events table (`events.csv`, `events.parquet`).
+/// The events table (`events.csv`, `events.parquet`) without details: events are numbered in
+/// order within each log and the severity columns are null.
 pub fn events_frame(rows: &[LogEvent]) -> PolarsResult<DataFrame> {
+    events_frame_detailed(rows, None)
+}
+
+/// The events table with each event's [`EventDetail`] (`details[i]` belongs to `rows[i]`).
+pub fn events_frame_detailed(
+    rows: &[LogEvent],
+    details: Option<&[EventDetail]>,
+) -> PolarsResult<DataFrame> {
+    if details.is_some_and(|d| d.len() != rows.len()) {
+        return Err(PolarsError::ShapeMismatch(
+            "one event detail per event is needed".into(),
+        ));
+    }
+    let numbers = match details {
+        Some(d) => d.iter().map(|x| x.number).collect(),
+        None => numbers_in_order(rows),
+    };
     let f = |g: fn(&Event) -> f64| rows.iter().map(|r| g(&r.event)).collect::<Vec<f64>>();
     let o = |g: fn(&Event) -> Option<f64>| {
         rows.iter()
@@ -55,20 +88,16 @@ pub fn events_frame(rows: &[LogEvent]) -> PolarsResult<DataFrame> {
             .map(|r| g(&r.event).to_string())
             .collect::<Vec<String>>()
     };
-    let sev = |g: fn(&Severity) -> Option<f64>| {
-        rows.iter()
-            .map(|r| g(&r.severity))
-            .collect::<Vec<Option<f64>>>()
+    let sev = |g: fn(&Severity) -> Option<f64>| match details {
+        Some(d) => d.iter().map(|x| g(&x.severity)).collect::<Vec<_>>(),
+        None => vec![None; rows.len()],
     };
     let cols = vec![
         Column::new(
             "log".into(),
             rows.iter().map(|r| r.log.clone()).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "event".into(),
-            rows.iter().map(|r| r.number).collect::<Vec<u64>>(),
-        ),
+        Column::new("event".into(), numbers),
         Column::new(
             "ego_id".into(),
             rows.iter().map(|r| r.event.ego_id).collect::<Vec<u64>>(),
@@ -100,8 +129,23 @@ pub fn events_frame(rows: &[LogEvent]) -> PolarsResult<DataFrame> {
     DataFrame::new_infer_height(cols)
 }
 
-/// The per-log table (`logs.csv`).
+/// The per-log table (`logs.csv`) with a null `driven_s` column.
 pub fn logs_frame(rows: &[LogRow]) -> PolarsResult<DataFrame> {
+    logs_frame_detailed(rows, None)
+}
+
+/// The per-log table; `driven_s[i]` is the time covered by log `i`'s ego samples, gaps > 1 s
+/// left out (s; [`super::LogScan::driven_s`]).
+pub fn logs_frame_detailed(
+    rows: &[LogRow],
+    driven_s: Option<&[Option<f64>]>,
+) -> PolarsResult<DataFrame> {
+    if driven_s.is_some_and(|d| d.len() != rows.len()) {
+        return Err(PolarsError::ShapeMismatch(
+            "one driven_s per log row is needed".into(),
+        ));
+    }
+    let driven = driven_s.map_or_else(|| vec![None; rows.len()], <[Option<f64>]>::to_vec);
     let s = |g: fn(&LogRow) -> &str| {
         rows.iter()
             .map(|r| g(r).to_string())
@@ -120,10 +164,7 @@ pub fn logs_frame(rows: &[LogRow]) -> PolarsResult<DataFrame> {
             "distance_km".into(),
             rows.iter().map(|r| r.distance_km).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "driven_s".into(),
-            rows.iter().map(|r| r.driven_s).collect::<Vec<_>>(),
-        ),
+        Column::new("driven_s".into(), driven),
         Column::new(
             "n_actors".into(),
             rows.iter().map(|r| r.n_actors).collect::<Vec<_>>(),
@@ -257,8 +298,6 @@ mod tests {
     fn event(kind: EventKind, lead: Option<f64>) -> LogEvent {
         LogEvent {
             log: "logs/a_very_long_directory_name/cut_in_collision_7.mcap".into(),
-            number: 1,
-            severity: Severity::default(),
             event: Event {
                 ego_id: 0,
                 other_id: 1,
@@ -287,7 +326,6 @@ mod tests {
             error: String::new(),
             duration_s: Some(1.0),
             distance_km: None,
-            driven_s: None,
             n_actors: Some(3),
             n_alerts: alerts,
             n_collisions: collisions,
@@ -365,6 +403,37 @@ mod tests {
         assert_eq!(logs.width(), 10);
         assert_eq!(df.column("event").unwrap().u64().unwrap().get(0), Some(1));
         assert_eq!(df.column("min_ttc_s").unwrap().null_count(), 1);
+        // Without details events are numbered in order within each log.
+        let evs = [
+            event(EventKind::Alert, None),
+            event(EventKind::Collision, None),
+        ];
+        let df = events_frame(&evs).unwrap();
+        let n: Vec<Option<u64>> = df.column("event").unwrap().u64().unwrap().iter().collect();
+        assert_eq!(n, [Some(1), Some(2)]);
+        let d = [
+            EventDetail {
+                number: 5,
+                severity: Severity {
+                    min_ttc_s: Some(0.4),
+                    ..Severity::default()
+                },
+            },
+            EventDetail::default(),
+        ];
+        let df = events_frame_detailed(&evs, Some(&d)).unwrap();
+        assert_eq!(df.column("event").unwrap().u64().unwrap().get(0), Some(5));
+        assert_eq!(
+            df.column("min_ttc_s").unwrap().f64().unwrap().get(0),
+            Some(0.4)
+        );
+        assert!(events_frame_detailed(&evs, Some(&d[..1])).is_err());
+        let rows = [log_row("ok", 1, 0)];
+        let l = logs_frame_detailed(&rows, Some(&[Some(12.5)])).unwrap();
+        assert_eq!(
+            l.column("driven_s").unwrap().f64().unwrap().get(0),
+            Some(12.5)
+        );
         assert_eq!(logs.height(), 1);
     }
 
