@@ -334,6 +334,11 @@ impl Chart for LeadTimePlot<'_> {
                 )
             }))
             .map_err(err)?;
+        chart
+            .draw_series(bins.iter().map(|b| {
+                Rectangle::new([(b.lo, 0.0), (b.hi, b.count as f64)], WHITE.stroke_width(2))
+            }))
+            .map_err(err)?;
         let dash = (0..20).map(|k| {
             let y = ymax * k as f64 / 20.0;
             PathElement::new([(1.0, y), (1.0, y + ymax / 40.0)], BLACK.stroke_width(2))
