@@ -28,6 +28,7 @@ pub mod geom;
 pub mod ingest;
 pub mod mlcp;
 pub mod query;
+pub mod report;
 pub mod scan;
 pub mod sim;
 pub mod sql;

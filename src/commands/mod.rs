@@ -6,6 +6,7 @@ pub mod eval;
 pub mod generate;
 pub mod inspect;
 pub mod query;
+pub mod report;
 pub mod samples;
 pub mod scan;
 pub mod sql;
@@ -91,6 +92,7 @@ pub fn dispatch(ctx: &Ctx, command: &Command) -> anyhow::Result<Outcome> {
         Command::Eval(a) => eval::run(ctx, a),
         Command::Scan(a) => scan::run(ctx, a),
         Command::Samples(a) => samples::run(ctx, a),
+        Command::Report(a) => report::run(ctx, a),
         Command::Sql(a) => sql::run(ctx, a),
         Command::Query(a) => query::run(ctx, a),
     }

@@ -1,7 +1,8 @@
-//! Scan outputs as data: the events table, the per-log table, and the console table (rendered
-//! to a `String`; the command decides where they go).
+//! Scan outputs as data: the events table, the per-log table, the event traces, and the console
+//! table (rendered to a `String`; the command decides where they go).
 
 use super::events::Event;
+use super::severity::{Severity, TracePoint};
 use polars::prelude::*;
 use serde::Serialize;
 
@@ -28,8 +29,54 @@ pub struct LogEvent {
     pub event: Event,
 }
 
-/// The events table (`events.csv`, `events.parquet`).
+/// What the scan knows about an event beyond [`LogEvent`]: its number in the log (1-based, in
+/// the order of `LogScan.events`) and its severity (read from the frame).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventDetail {
+    pub number: u64,
+    pub severity: Severity,
+}
+
+/// Event numbers by order within each log (the numbering when no details are given).
+fn numbers_in_order(rows: &[LogEvent]) -> Vec<u64> {
+    let mut seen: std::collections::HashMap<&str, u64> = std::collections::HashMap::new();
+    rows.iter()
+        .map(|r| {
+            let n = seen.entry(r.log.as_str()).or_insert(0);
+            *n += 1;
+            *n
+        })
+        .collect()
+}
+
+/// An event's trace (`traces.parquet`): the log, the event's number, and its points.
+#[derive(Clone, Debug)]
+pub struct EventTrace {
+    pub log: String,
+    pub number: u64,
+    pub points: Vec<TracePoint>,
+}
+
+/// The events table (`events.csv`, `events.parquet`) without details: events are numbered in
+/// order within each log and the severity columns are null.
 pub fn events_frame(rows: &[LogEvent]) -> PolarsResult<DataFrame> {
+    events_frame_detailed(rows, None)
+}
+
+/// The events table with each event's [`EventDetail`] (`details[i]` belongs to `rows[i]`).
+pub fn events_frame_detailed(
+    rows: &[LogEvent],
+    details: Option<&[EventDetail]>,
+) -> PolarsResult<DataFrame> {
+    if details.is_some_and(|d| d.len() != rows.len()) {
+        return Err(PolarsError::ShapeMismatch(
+            "one event detail per event is needed".into(),
+        ));
+    }
+    let numbers = match details {
+        Some(d) => d.iter().map(|x| x.number).collect(),
+        None => numbers_in_order(rows),
+    };
     let f = |g: fn(&Event) -> f64| rows.iter().map(|r| g(&r.event)).collect::<Vec<f64>>();
     let o = |g: fn(&Event) -> Option<f64>| {
         rows.iter()
@@ -41,11 +88,16 @@ pub fn events_frame(rows: &[LogEvent]) -> PolarsResult<DataFrame> {
             .map(|r| g(&r.event).to_string())
             .collect::<Vec<String>>()
     };
+    let sev = |g: fn(&Severity) -> Option<f64>| match details {
+        Some(d) => d.iter().map(|x| g(&x.severity)).collect::<Vec<_>>(),
+        None => vec![None; rows.len()],
+    };
     let cols = vec![
         Column::new(
             "log".into(),
             rows.iter().map(|r| r.log.clone()).collect::<Vec<_>>(),
         ),
+        Column::new("event".into(), numbers),
         Column::new(
             "ego_id".into(),
             rows.iter().map(|r| r.event.ego_id).collect::<Vec<u64>>(),
@@ -69,13 +121,31 @@ pub fn events_frame(rows: &[LogEvent]) -> PolarsResult<DataFrame> {
                 .collect::<Vec<Option<u64>>>(),
         ),
         Column::new("rule".into(), s(|e| e.fault.rule.as_str())),
+        Column::new("closing_speed_mps".into(), sev(|s| s.closing_speed_mps)),
+        Column::new("min_gap_m".into(), sev(|s| s.min_gap_m)),
+        Column::new("min_ttc_s".into(), sev(|s| s.min_ttc_s)),
         Column::new("evidence".into(), s(|e| e.fault.evidence.as_str())),
     ];
     DataFrame::new_infer_height(cols)
 }
 
-/// The per-log table (`logs.csv`).
+/// The per-log table (`logs.csv`) with a null `driven_s` column.
 pub fn logs_frame(rows: &[LogRow]) -> PolarsResult<DataFrame> {
+    logs_frame_detailed(rows, None)
+}
+
+/// The per-log table; `driven_s[i]` is the time covered by log `i`'s ego samples, gaps > 1 s
+/// left out (s; [`super::LogScan::driven_s`]).
+pub fn logs_frame_detailed(
+    rows: &[LogRow],
+    driven_s: Option<&[Option<f64>]>,
+) -> PolarsResult<DataFrame> {
+    if driven_s.is_some_and(|d| d.len() != rows.len()) {
+        return Err(PolarsError::ShapeMismatch(
+            "one driven_s per log row is needed".into(),
+        ));
+    }
+    let driven = driven_s.map_or_else(|| vec![None; rows.len()], <[Option<f64>]>::to_vec);
     let s = |g: fn(&LogRow) -> &str| {
         rows.iter()
             .map(|r| g(r).to_string())
@@ -94,6 +164,7 @@ pub fn logs_frame(rows: &[LogRow]) -> PolarsResult<DataFrame> {
             "distance_km".into(),
             rows.iter().map(|r| r.distance_km).collect::<Vec<_>>(),
         ),
+        Column::new("driven_s".into(), driven),
         Column::new(
             "n_actors".into(),
             rows.iter().map(|r| r.n_actors).collect::<Vec<_>>(),
@@ -107,6 +178,52 @@ pub fn logs_frame(rows: &[LogRow]) -> PolarsResult<DataFrame> {
             rows.iter().map(|r| r.n_collisions).collect::<Vec<u64>>(),
         ),
     ];
+    DataFrame::new_infer_height(cols)
+}
+
+/// Columns of `traces.parquet`, after `log`, `event` and `t`: the ego's and the other's pose.
+pub const TRACE_POSE_COLUMNS: [&str; 10] = [
+    "ego_x",
+    "ego_y",
+    "ego_yaw",
+    "ego_length",
+    "ego_width",
+    "other_x",
+    "other_y",
+    "other_yaw",
+    "other_length",
+    "other_width",
+];
+
+/// The traces table (`traces.parquet`): one row per trace point — `log`, `event`, `t`, the
+/// poses ([`TRACE_POSE_COLUMNS`]) and `score` (null where the window was not scored).
+pub fn traces_frame(traces: &[EventTrace]) -> PolarsResult<DataFrame> {
+    let n: usize = traces.iter().map(|t| t.points.len()).sum();
+    let mut log = Vec::with_capacity(n);
+    let mut event = Vec::with_capacity(n);
+    let mut t = Vec::with_capacity(n);
+    let mut score = Vec::with_capacity(n);
+    let mut pose: Vec<Vec<f64>> = (0..10).map(|_| Vec::with_capacity(n)).collect();
+    for tr in traces {
+        for p in &tr.points {
+            log.push(tr.log.clone());
+            event.push(tr.number);
+            t.push(p.t);
+            score.push(p.score);
+            for (k, v) in p.ego.iter().chain(&p.other).enumerate() {
+                pose[k].push(*v);
+            }
+        }
+    }
+    let mut cols = vec![
+        Column::new("log".into(), log),
+        Column::new("event".into(), event),
+        Column::new("t".into(), t),
+    ];
+    for (name, v) in TRACE_POSE_COLUMNS.iter().zip(pose) {
+        cols.push(Column::new((*name).into(), v));
+    }
+    cols.push(Column::new("score".into(), score));
     DataFrame::new_infer_height(cols)
 }
 
@@ -273,6 +390,9 @@ mod tests {
             "at_fault",
             "at_fault_id",
             "rule",
+            "closing_speed_mps",
+            "min_gap_m",
+            "min_ttc_s",
             "evidence",
         ] {
             assert!(names.iter().any(|n| n == c), "{c}");
@@ -280,7 +400,68 @@ mod tests {
         assert_eq!(df.column("peak_score").unwrap().null_count(), 1);
         assert_eq!(df.column("lead_time_s").unwrap().null_count(), 1);
         let logs = logs_frame(&[log_row("ok", 2, 0)]).unwrap();
-        assert_eq!(logs.width(), 9);
+        assert_eq!(logs.width(), 10);
+        assert_eq!(df.column("event").unwrap().u64().unwrap().get(0), Some(1));
+        assert_eq!(df.column("min_ttc_s").unwrap().null_count(), 1);
+        // Without details events are numbered in order within each log.
+        let evs = [
+            event(EventKind::Alert, None),
+            event(EventKind::Collision, None),
+        ];
+        let df = events_frame(&evs).unwrap();
+        let n: Vec<Option<u64>> = df.column("event").unwrap().u64().unwrap().iter().collect();
+        assert_eq!(n, [Some(1), Some(2)]);
+        let d = [
+            EventDetail {
+                number: 5,
+                severity: Severity {
+                    min_ttc_s: Some(0.4),
+                    ..Severity::default()
+                },
+            },
+            EventDetail::default(),
+        ];
+        let df = events_frame_detailed(&evs, Some(&d)).unwrap();
+        assert_eq!(df.column("event").unwrap().u64().unwrap().get(0), Some(5));
+        assert_eq!(
+            df.column("min_ttc_s").unwrap().f64().unwrap().get(0),
+            Some(0.4)
+        );
+        assert!(events_frame_detailed(&evs, Some(&d[..1])).is_err());
+        let rows = [log_row("ok", 1, 0)];
+        let l = logs_frame_detailed(&rows, Some(&[Some(12.5)])).unwrap();
+        assert_eq!(
+            l.column("driven_s").unwrap().f64().unwrap().get(0),
+            Some(12.5)
+        );
         assert_eq!(logs.height(), 1);
+    }
+
+    #[test]
+    fn traces_have_one_row_per_point_and_null_scores() {
+        let p = |t: f64, score: Option<f64>| TracePoint {
+            t,
+            ego: [t, 0.0, 0.0, 4.5, 1.8],
+            other: [t + 10.0, 3.5, 0.0, 4.5, 1.8],
+            score,
+        };
+        let traces = [
+            EventTrace {
+                log: "a".into(),
+                number: 1,
+                points: vec![p(0.0, None), p(0.2, Some(0.9))],
+            },
+            EventTrace {
+                log: "b".into(),
+                number: 2,
+                points: vec![p(1.0, Some(0.1))],
+            },
+        ];
+        let df = traces_frame(&traces).unwrap();
+        assert_eq!((df.height(), df.width()), (3, 14));
+        assert_eq!(df.column("score").unwrap().null_count(), 1);
+        let ox = df.column("other_x").unwrap().f64().unwrap().get(2);
+        assert_eq!(ox, Some(11.0));
+        assert_eq!(df.column("event").unwrap().u64().unwrap().get(2), Some(2));
     }
 }
