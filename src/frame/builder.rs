@@ -1,5 +1,7 @@
 //! Builds a [`TrajectoryFrame`] from samples in any order: sorts, merges agreeing duplicates,
-//! derives missing heading and accelerations, checks units, then validates.
+//! derives missing heading and accelerations, checks units, then validates. Readers that already
+//! hold whole columns hand them over at once ([`Columns`], [`FrameBuilder::from_columns`]); input
+//! already in (actor, t) order is neither copied nor sorted again.
 
 use super::schema::{self, RawSample, Role};
 use super::{FrameError, TrajectoryFrame};
@@ -32,7 +34,83 @@ pub struct FrameBuilder {
     rebase_time: bool,
 }
 
+/// Whole columns for [`FrameBuilder::from_columns`], filled row by row with [`Columns::push`]
+/// (so every column has the same length). A NaN `ax` or `ay` means "absent": the builder
+/// derives it, as for `None` in a [`RawSample`]; `yaw` is taken as given.
+#[derive(Default, Debug, Clone)]
+pub struct Columns {
+    t: Vec<f64>,
+    actor_id: Vec<u64>,
+    role: Vec<Role>,
+    /// x, y, yaw, vx, vy, ax, ay, length, width.
+    f: [Vec<f64>; 9],
+}
+
+impl Columns {
+    /// Empty columns with room for `n` rows.
+    pub fn with_capacity(n: usize) -> Self {
+        Columns {
+            t: Vec::with_capacity(n),
+            actor_id: Vec::with_capacity(n),
+            role: Vec::with_capacity(n),
+            f: std::array::from_fn(|_| Vec::with_capacity(n)),
+        }
+    }
+
+    /// Adds one row: `kin` is x, y, yaw, vx, vy, ax, ay; `size` is (length, width).
+    #[inline]
+    pub fn push(&mut self, t: f64, actor_id: u64, role: Role, kin: [f64; 7], size: (f64, f64)) {
+        self.t.push(t);
+        self.actor_id.push(actor_id);
+        self.role.push(role);
+        for (col, v) in self.f.iter_mut().zip(kin) {
+            col.push(v);
+        }
+        self.f[7].push(size.0);
+        self.f[8].push(size.1);
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// True when there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
 impl FrameBuilder {
+    /// A builder holding `c` (moved, not copied), with unit checks on like [`FrameBuilder::new`].
+    pub fn from_columns(c: Columns) -> Self {
+        let [x, y, yaw, vx, vy, ax, ay, length, width] = c.f;
+        let missing_acc: Vec<bool> = ax
+            .iter()
+            .zip(&ay)
+            .map(|(a, b)| a.is_nan() || b.is_nan())
+            .collect();
+        FrameBuilder {
+            any_missing: missing_acc.iter().any(|&m| m),
+            missing_yaw: vec![false; c.t.len()],
+            missing_acc,
+            t: c.t,
+            actor_id: c.actor_id,
+            role: c.role,
+            x,
+            y,
+            yaw,
+            vx,
+            vy,
+            ax,
+            ay,
+            length,
+            width,
+            check_units: true,
+            rebase_time: false,
+        }
+    }
+
     /// An empty builder. Unit plausibility checks (speeds that look like km/h) are on.
     pub fn new() -> Self {
         FrameBuilder {
@@ -180,20 +258,25 @@ impl FrameBuilder {
             self.check_plausible_units()?;
         }
         let n = self.t.len();
-        let roles: Vec<&str> = self.role.iter().map(|r| r.as_str()).collect();
+        // Columns are moved into Polars (`from_vec` does not copy, `Column::new` would).
+        let f = |name: &str, v: Vec<f64>| Float64Chunked::from_vec(name.into(), v).into_column();
+        let roles = StringChunked::from_iter_values(
+            schema::ROLE.into(),
+            self.role.iter().map(|r| r.as_str()),
+        );
         let cols = vec![
-            Column::new(schema::T.into(), self.t),
-            Column::new(schema::ACTOR_ID.into(), self.actor_id),
-            Column::new(schema::ROLE.into(), roles),
-            Column::new(schema::X.into(), self.x),
-            Column::new(schema::Y.into(), self.y),
-            Column::new(schema::YAW.into(), self.yaw),
-            Column::new(schema::VX.into(), self.vx),
-            Column::new(schema::VY.into(), self.vy),
-            Column::new(schema::AX.into(), self.ax),
-            Column::new(schema::AY.into(), self.ay),
-            Column::new(schema::LENGTH.into(), self.length),
-            Column::new(schema::WIDTH.into(), self.width),
+            f(schema::T, self.t),
+            UInt64Chunked::from_vec(schema::ACTOR_ID.into(), self.actor_id).into_column(),
+            roles.into_column(),
+            f(schema::X, self.x),
+            f(schema::Y, self.y),
+            f(schema::YAW, self.yaw),
+            f(schema::VX, self.vx),
+            f(schema::VY, self.vy),
+            f(schema::AX, self.ax),
+            f(schema::AY, self.ay),
+            f(schema::LENGTH, self.length),
+            f(schema::WIDTH, self.width),
         ];
         let df = DataFrame::new(n, cols)?;
         Ok((TrajectoryFrame::new(df)?, warnings))

@@ -16,7 +16,7 @@ pub mod schema;
 pub mod stats;
 mod track;
 
-pub use builder::FrameBuilder;
+pub use builder::{Columns, FrameBuilder};
 pub use error::FrameError;
 pub use schema::{RawSample, Role, Sample};
 pub use track::ActorTrack;

@@ -16,13 +16,15 @@
 //! non-zero, else the MCAP log time; `t` counts from the first sample,
 //! [`LogMeta::start_time_ns`] keeps it absolute. The ego's acceleration is not in Odometry: the frame builder derives it.
 
-use super::ros2::map::{self, ObjectSample, ObjectsDecoder, OdomDecoder};
+use super::ros2::map::{ObjectsDecoder, OdomDecoder};
+use super::ros2::part::{self, Decoders, EgoIdentity, MsgError, Part, Totals};
 use super::ros2::{msgdefs, schema};
 use super::{IngestError, IngestErrorKind, Log, LogFormat, LogMeta, ReadOptions, TopicInfo};
-use crate::frame::{schema as cols, FrameBuilder, RawSample, Role, TrajectoryFrame};
+use crate::frame::{schema as cols, FrameBuilder, TrajectoryFrame};
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use polars::prelude::*;
+use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
@@ -41,20 +43,23 @@ pub const META_EGO_ID: &str = "actor_id";
 pub const META_EGO_LENGTH: &str = "length";
 pub const META_EGO_WIDTH: &str = "width";
 
-/// Reads a ROS 2 MCAP bag into the canonical frame.
+/// Reads a ROS 2 MCAP bag into the canonical frame. The file is unmapped before the frame is
+/// assembled, so its pages and the frame's columns are not resident at the same time.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Log, IngestError> {
     let file = std::fs::File::open(path).map_err(|e| IngestError::new(path, e))?;
     // SAFETY: the map is read-only and only lives during this call; a file truncated by another
     // process while mapped can fault (SIGBUS), the usual caveat of memory-mapped readers.
     let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| IngestError::new(path, e))?;
-    read_bytes(path, &map, opts)
+    let st = State::decode(&map, opts).map_err(|k| IngestError::new(path, k))?;
+    drop(map);
+    st.finish(path)
 }
 
 /// Reads a bag already in memory (`path` only names it in errors and metadata).
 pub fn read_bytes(path: &Path, data: &[u8], opts: &ReadOptions) -> Result<Log, IngestError> {
-    let mut st = State::new(opts);
-    st.run(data).map_err(|k| IngestError::new(path, k))?;
-    st.finish(path)
+    State::decode(data, opts)
+        .map_err(|k| IngestError::new(path, k))?
+        .finish(path)
 }
 
 use super::ros2::container::{explain, mcap_err, precheck_chunks};
@@ -76,64 +81,27 @@ struct Channel {
     count: u64,
 }
 
-struct EgoRow {
-    t_ns: i64,
-    s: map::OdomSample,
-}
-
 struct State<'o> {
     opts: &'o ReadOptions,
     schemas: HashMap<u16, (String, String, Vec<u8>)>,
     channels: BTreeMap<u16, Channel>,
-    odom: Option<(u16, OdomDecoder)>,
-    objs: Option<(u16, ObjectsDecoder)>,
-    ego: Vec<EgoRow>,
-    sink: Sink,
+    dec: Decoders,
+    /// Decoded runs of messages in file order: one per chunk, or one for a streamed file.
+    parts: Vec<Part>,
     meta: BTreeMap<String, String>,
-    /// Message counts per channel from the summary's statistics (a capacity hint only).
-    expected: BTreeMap<u16, u64>,
 }
 
-/// One object's samples as decoded: t, x, y, yaw, vx, vy, ax, ay (NaN: absent), length, width.
-type Row = [f64; 10];
-
-/// Hashes actor ids (u32) with one multiplication.
-#[derive(Default)]
-struct IdHasher(u64);
-
-impl std::hash::Hasher for IdHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.0 = u64::from(i).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    }
-    fn finish(&self) -> u64 {
-        self.0
-    }
+/// Why a chunk decoded on its own did not give a [`Part`].
+enum ChunkErr {
+    Kind(IngestErrorKind),
+    Msg(MsgError),
+    /// The chunk defines a channel the summary does not list: read the file sequentially.
+    Fallback,
 }
 
-/// Where decoded samples go (split from [`State`] so a decoder can borrow it while running).
-/// Objects are kept per actor, so the frame builder receives them already in (actor, t) order.
-struct Sink {
-    actors: Vec<(u32, Vec<Row>)>,
-    index: HashMap<u32, usize, std::hash::BuildHasherDefault<IdHasher>>,
-    n_rows: usize,
-    /// Object arrays still to come (from the summary; 0 when unknown): capacity for new actors.
-    arrays_left: usize,
-    /// Rows reserved for actors so far, and the most objects seen in one array.
-    reserved: usize,
-    max_per_array: usize,
-    t0: Option<i64>,
-    min_ns: i64,
-    max_obj_id: Option<u64>,
-    /// An object uses [`DEFAULT_EGO_ID`].
-    default_id_taken: bool,
-    bad_shapes: u64,
-    classes: Box<[u64; 256]>,
-}
+const OP_MESSAGE: u8 = 0x05;
+const OP_CHUNK: u8 = 0x06;
+const OP_CHANNEL: u8 = 0x04;
 
 impl<'o> State<'o> {
     fn new(opts: &'o ReadOptions) -> Self {
@@ -141,29 +109,15 @@ impl<'o> State<'o> {
             opts,
             schemas: HashMap::new(),
             channels: BTreeMap::new(),
-            odom: None,
-            objs: None,
-            ego: Vec::new(),
-            sink: Sink {
-                actors: Vec::new(),
-                index: HashMap::default(),
-                n_rows: 0,
-                arrays_left: 0,
-                reserved: 0,
-                max_per_array: 0,
-                t0: None,
-                min_ns: i64::MAX,
-                max_obj_id: None,
-                default_id_taken: false,
-                bad_shapes: 0,
-                classes: Box::new([0; 256]),
-            },
+            dec: Decoders::default(),
+            parts: Vec::new(),
             meta: BTreeMap::new(),
-            expected: BTreeMap::new(),
         }
     }
 
-    fn run(&mut self, data: &[u8]) -> Result<(), IngestErrorKind> {
+    /// Checks the container, then decodes every message: chunk by chunk in parallel when the
+    /// summary lists the channels and every message is in a chunk, else in one sequential pass.
+    fn decode(data: &[u8], opts: &'o ReadOptions) -> Result<Self, IngestErrorKind> {
         if !data.starts_with(mcap::MAGIC) {
             return Err(mcap_err("wrong magic bytes: not an MCAP file"));
         }
@@ -174,14 +128,32 @@ impl<'o> State<'o> {
             )));
         }
         precheck_chunks(data)?;
-        self.check_candidates(data)?;
-        let mut reader = LinearReader::new_with_options(
-            LinearReaderOptions::default()
-                .with_validate_chunk_crcs(true)
-                .with_validate_data_section_crc(true)
-                .with_validate_summary_section_crc(true)
-                .with_record_length_limit(data.len()),
-        );
+        // A damaged summary is left to the linear passes, which report it.
+        let summary = mcap::Summary::read(data).ok().flatten();
+        let mut st = State::new(opts);
+        if let Some(s) = &summary {
+            st.check_candidates(s)?;
+            if !s.channels.is_empty() && !s.chunk_indexes.is_empty() && st.run_chunked(data, s)? {
+                return Ok(st);
+            }
+            st = State::new(opts);
+        }
+        st.run(data)?;
+        Ok(st)
+    }
+
+    fn reader_options(data: &[u8]) -> LinearReaderOptions {
+        LinearReaderOptions::default()
+            .with_validate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(data.len())
+    }
+
+    /// The sequential pass: every record in file order, chunks decompressed as they come.
+    fn run(&mut self, data: &[u8]) -> Result<(), IngestErrorKind> {
+        let mut reader = LinearReader::new_with_options(Self::reader_options(data));
+        self.parts = vec![Part::default()];
         let mut fed = 0usize;
         while let Some(ev) = reader.next_event() {
             match ev.map_err(|e| explain(&e, fed, data.len()))? {
@@ -201,15 +173,104 @@ impl<'o> State<'o> {
         Ok(())
     }
 
-    /// With a summary, every channel is known up front: several candidates for a role without
-    /// an override are reported all at once. (A damaged summary is left to the linear pass.)
-    fn check_candidates(&mut self, data: &[u8]) -> Result<(), IngestErrorKind> {
-        let Ok(Some(summary)) = mcap::Summary::read(data) else {
-            return Ok(());
-        };
-        if let Some(stats) = &summary.stats {
-            self.expected = stats.channel_message_counts.clone();
+    /// The parallel pass. Channels come from the summary; one linear pass over the top-level
+    /// records (chunks not opened) checks the container's CRCs and lengths and finds the chunks,
+    /// which are then decompressed and decoded on the rayon pool, each into its own [`Part`].
+    /// Returns `false` (nothing decoded) when the file needs the sequential pass instead: a
+    /// message outside any chunk, or a chunk defining a channel the summary lacks.
+    fn run_chunked(&mut self, data: &[u8], summary: &mcap::Summary) -> Result<bool, IngestErrorKind> {
+        let mut schemas: Vec<_> = summary.schemas.values().collect();
+        schemas.sort_by_key(|s| s.id);
+        for s in schemas {
+            self.schemas
+                .entry(s.id)
+                .or_insert_with(|| (s.name.clone(), s.encoding.clone(), s.data.to_vec()));
         }
+        let mut channels: Vec<_> = summary.channels.values().collect();
+        channels.sort_by_key(|c| c.id);
+        for c in channels {
+            self.add_channel(mcap::records::Channel {
+                id: c.id,
+                schema_id: c.schema.as_ref().map_or(0, |s| s.id),
+                topic: c.topic.clone(),
+                message_encoding: c.message_encoding.clone(),
+                metadata: c.metadata.clone(),
+            })?;
+        }
+        let Some(chunks) = self.find_chunks(data)? else {
+            return Ok(false);
+        };
+        let known: Vec<u16> = self.channels.keys().copied().collect();
+        let results: Vec<Result<Part, ChunkErr>> = chunks
+            .par_iter()
+            .map_init(
+                || Worker::new(self.dec.clone(), data.len()),
+                |w, &(start, end)| w.chunk(&data[start..end], start, &known),
+            )
+            .collect();
+        let mut parts = Vec::with_capacity(results.len());
+        for r in results {
+            match r {
+                Ok(p) => parts.push(p),
+                Err(ChunkErr::Fallback) => return Ok(false),
+                Err(ChunkErr::Kind(k)) => return Err(k),
+                Err(ChunkErr::Msg(e)) => {
+                    let before: u64 = parts.iter().map(|p: &Part| p.count_of(e.channel)).sum();
+                    return Err(self.msg_error(MsgError {
+                        index: before + e.index,
+                        ..e
+                    }));
+                }
+            }
+        }
+        self.parts = parts;
+        Ok(true)
+    }
+
+    /// The top-level pass of [`Self::run_chunked`]: (start, end) of every chunk record, or
+    /// `None` when a message lies outside the chunks.
+    fn find_chunks(&mut self, data: &[u8]) -> Result<Option<Vec<(usize, usize)>>, IngestErrorKind> {
+        let mut reader =
+            LinearReader::new_with_options(Self::reader_options(data).with_emit_chunks(true));
+        let mut chunks = Vec::new();
+        let mut fed = 0usize;
+        while let Some(ev) = reader.next_event() {
+            match ev.map_err(|e| explain(&e, fed, data.len()))? {
+                LinearReadEvent::ReadRequest(n) => {
+                    let n = n.min(data.len() - fed);
+                    reader.insert(n).copy_from_slice(&data[fed..fed + n]);
+                    reader.notify_read(n);
+                    fed += n;
+                }
+                LinearReadEvent::Record { data: body, opcode } => match opcode {
+                    OP_MESSAGE => return Ok(None),
+                    OP_CHUNK => {
+                        // The reader asks for exactly the bytes it needs, so the record it
+                        // yields ends where the feeding stopped; the opcode and length say so.
+                        let start = fed.checked_sub(body.len() + 9);
+                        let ok = start.is_some_and(|s| {
+                            data[s] == OP_CHUNK
+                                && data[s + 1..s + 9] == (body.len() as u64).to_le_bytes()
+                        });
+                        match start {
+                            Some(s) if ok => chunks.push((s, fed)),
+                            _ => return Ok(None),
+                        }
+                    }
+                    _ => {
+                        let rec = mcap::parse_record(opcode, body)
+                            .map_err(|e| explain(&e, fed, data.len()))?;
+                        self.record(rec)?;
+                    }
+                },
+            }
+        }
+        Ok(Some(chunks))
+    }
+
+    /// With a summary, every channel is known up front: several candidates for a role without
+    /// an override are reported all at once.
+    fn check_candidates(&self, summary: &mcap::Summary) -> Result<(), IngestErrorKind> {
         for (over, ty, flag) in [
             (&self.opts.ego_topic, msgdefs::ODOMETRY, "--ego-topic"),
             (
@@ -314,9 +375,9 @@ impl<'o> State<'o> {
                 IngestErrorKind::Schema(format!("topic {} ({ty}): {e}", c.topic))
             };
             if role == Role2::Ego {
-                self.odom = Some((c.id, OdomDecoder::new(&layout).map_err(serr)?));
+                self.dec.odom = Some((c.id, OdomDecoder::new(&layout).map_err(serr)?));
             } else {
-                self.objs = Some((c.id, ObjectsDecoder::new(&layout).map_err(serr)?));
+                self.dec.objs = Some((c.id, ObjectsDecoder::new(&layout).map_err(serr)?));
             }
         }
         self.channels.insert(
@@ -348,55 +409,41 @@ impl<'o> State<'o> {
         schema::compile_text(name, text).map_err(|x| e(x.to_string()))
     }
 
+    /// One message of the sequential pass.
     fn message(
         &mut self,
         h: &mcap::records::MessageHeader,
         data: &[u8],
     ) -> Result<(), IngestErrorKind> {
-        let Some(ch) = self.channels.get_mut(&h.channel_id) else {
-            return Err(mcap_err(format!(
-                "message {} refers to channel {}, which is not defined before it",
-                h.sequence, h.channel_id
-            )));
-        };
-        ch.count += 1;
-        let (role, index) = (ch.role, ch.count - 1);
-        let cdr_err = |topic: &str, e: super::ros2::cdr::CdrError| {
-            IngestErrorKind::Cdr(format!(
-                "topic {topic}, message #{index} (log time {} ns): {e}",
-                h.log_time
-            ))
-        };
-        match role {
-            Role2::Skip => {}
-            Role2::Ego => {
-                let Some((_, dec)) = self.odom.as_mut() else {
-                    return Ok(());
-                };
-                let s = dec
-                    .decode(data)
-                    .map_err(|e| cdr_err(&self.channels[&h.channel_id].topic, e))?;
-                let (t_ns, _) = self.sink.time(s.stamp_ns, h.log_time);
-                self.ego.push(EgoRow { t_ns, s });
-            }
-            Role2::Objects => {
-                let Some((_, dec)) = self.objs.as_mut() else {
-                    return Ok(());
-                };
-                let sink = &mut self.sink;
-                let total = self.expected.get(&h.channel_id).copied().unwrap_or(0);
-                sink.arrays_left = total.saturating_sub(index) as usize;
-                let log_time = h.log_time;
-                let before = sink.n_rows;
-                dec.decode(data, &mut |t, o| sink.push_object(t, log_time, o))
-                    .map_err(|e| cdr_err(&self.channels[&h.channel_id].topic, e))?;
-                sink.max_per_array = sink.max_per_array.max(sink.n_rows - before);
-            }
+        if !self.channels.contains_key(&h.channel_id) {
+            return Err(unknown_channel(h.sequence, h.channel_id));
         }
-        Ok(())
+        let part = self.parts.last_mut().ok_or_else(|| mcap_err("no part"))?;
+        part.message(&mut self.dec, h.channel_id, h.log_time, data)
+            .map_err(|e| self.msg_error(e))
     }
+
+    /// A message that does not decode, named by topic and its number on it.
+    fn msg_error(&self, e: MsgError) -> IngestErrorKind {
+        let topic = self
+            .channels
+            .get(&e.channel)
+            .map_or("?", |c| c.topic.as_str());
+        IngestErrorKind::Cdr(format!(
+            "topic {topic}, message #{} (log time {} ns): {}",
+            e.index, e.log_time, e.err
+        ))
+    }
+
     fn finish(mut self, path: &Path) -> Result<Log, IngestError> {
         let err = |k: IngestErrorKind| IngestError::new(path, k);
+        for p in &self.parts {
+            for &(id, n) in &p.counts {
+                if let Some(c) = self.channels.get_mut(&id) {
+                    c.count += n;
+                }
+            }
+        }
         let topics: Vec<TopicInfo> = self
             .channels
             .values()
@@ -437,20 +484,25 @@ impl<'o> State<'o> {
                 }
             ))));
         };
-        if self.ego.is_empty() {
+        let totals = Totals::of(&self.parts);
+        if totals.n_ego == 0 {
             return Err(err(mcap_err(format!(
                 "the ego topic {} has no messages",
                 ego_ch.topic
             ))));
         }
-        let mut warnings = self.skipped_warnings();
-        let (ego_id, length, width) = self.ego_identity(&mut warnings).map_err(err)?;
-        let t0 = self.sink.t0.unwrap_or(0);
-        let builder = self.build(ego_id, length, width, t0);
+        let mut warnings = self.skipped_warnings(&totals);
+        let ego = self.ego_identity(&totals, &mut warnings).map_err(err)?;
+        let t0 = totals.t0.unwrap_or(0);
+        // ROS messages are SI by REP 103, so the builder's unit heuristics (km/h detection) are
+        // off.
+        let columns = part::merge(&mut self.parts, ego, t0, totals.n_rows);
+        self.parts = Vec::new();
+        let builder = FrameBuilder::from_columns(columns).trusted();
         let (frame, w) = builder.finish().map_err(|e| err(e.into()))?;
         warnings.extend(w);
-        let frame = if self.sink.min_ns < t0 {
-            shift_time(frame, (t0 - self.sink.min_ns) as f64 / 1e9).map_err(err)?
+        let frame = if totals.min_ns < t0 {
+            shift_time(frame, (t0 - totals.min_ns) as f64 / 1e9).map_err(err)?
         } else {
             frame
         };
@@ -459,74 +511,14 @@ impl<'o> State<'o> {
             meta: LogMeta {
                 path: path.to_path_buf(),
                 format: LogFormat::Mcap,
-                start_time_ns: Some(self.sink.min_ns.min(t0)),
+                start_time_ns: Some(totals.min_ns.min(t0)),
                 topics,
                 warnings,
             },
         })
     }
 
-    /// Feeds every actor, in id order, to a frame builder. ROS messages are SI by REP 103, so
-    /// the builder's unit heuristics (km/h detection) are off. Each actor's buffer is freed once
-    /// it has been copied, so memory peaks near one frame's worth.
-    fn build(&mut self, ego_id: u64, length: f64, width: f64, t0: i64) -> FrameBuilder {
-        let mut builder = FrameBuilder::with_capacity(self.sink.n_rows + self.ego.len()).trusted();
-        let mut order: Vec<(u64, Option<usize>)> = self
-            .sink
-            .actors
-            .iter()
-            .enumerate()
-            .map(|(k, (id, _))| (u64::from(*id), Some(k)))
-            .collect();
-        order.push((ego_id, None));
-        order.sort_unstable();
-        for (id, k) in order {
-            match k {
-                Some(k) => {
-                    let rows = std::mem::take(&mut self.sink.actors[k].1);
-                    for r in &rows {
-                        let opt = |v: f64| Some(v).filter(|v| !v.is_nan());
-                        builder.push(RawSample {
-                            t: r[0],
-                            actor_id: id,
-                            role: Role::Other,
-                            x: r[1],
-                            y: r[2],
-                            yaw: Some(r[3]),
-                            vx: r[4],
-                            vy: r[5],
-                            ax: opt(r[6]),
-                            ay: opt(r[7]),
-                            length: r[8],
-                            width: r[9],
-                        });
-                    }
-                }
-                None => {
-                    for r in std::mem::take(&mut self.ego) {
-                        let s = r.s;
-                        builder.push(RawSample {
-                            t: r.t_ns.wrapping_sub(t0) as f64 / 1e9,
-                            actor_id: id,
-                            role: Role::Ego,
-                            x: s.x,
-                            y: s.y,
-                            yaw: Some(s.yaw),
-                            vx: s.vx,
-                            vy: s.vy,
-                            ax: None,
-                            ay: None,
-                            length,
-                            width,
-                        });
-                    }
-                }
-            }
-        }
-        builder
-    }
-
-    fn skipped_warnings(&self) -> Vec<String> {
+    fn skipped_warnings(&self, totals: &Totals) -> Vec<String> {
         let mut w: Vec<String> = self
             .channels
             .values()
@@ -541,14 +533,13 @@ impl<'o> State<'o> {
                 )
             })
             .collect();
-        if self.sink.bad_shapes > 0 {
+        if totals.bad_shapes > 0 {
             w.push(format!(
                 "{} object sample(s) had no usable BOX/SPHERE/CYLINDER/CONE dimensions; used {DEFAULT_EGO_LENGTH} x {DEFAULT_EGO_WIDTH} m",
-                self.sink.bad_shapes
+                totals.bad_shapes
             ));
         }
-        let classes = self
-            .sink
+        let classes = totals
             .classes
             .iter()
             .enumerate()
@@ -568,7 +559,11 @@ impl<'o> State<'o> {
         w
     }
 
-    fn ego_identity(&self, warnings: &mut Vec<String>) -> Result<(u64, f64, f64), IngestErrorKind> {
+    fn ego_identity(
+        &self,
+        totals: &Totals,
+        warnings: &mut Vec<String>,
+    ) -> Result<EgoIdentity, IngestErrorKind> {
         let num = |k: &str| -> Result<Option<f64>, IngestErrorKind> {
             match self.meta.get(k) {
                 None => Ok(None),
@@ -594,79 +589,125 @@ impl<'o> State<'o> {
                 "the ego is actor {id} with the default size {DEFAULT_EGO_LENGTH} x {DEFAULT_EGO_WIDTH} m (Odometry carries no dimensions)"
             ));
         }
-        if !self.meta.contains_key(META_EGO_ID) && self.sink.default_id_taken {
-            let new = self.sink.max_obj_id.unwrap_or(0) + 1;
+        if !self.meta.contains_key(META_EGO_ID) && totals.default_id_taken {
+            let new = totals.max_obj_id.unwrap_or(0) + 1;
             warnings.push(format!(
                 "an object uses id {id}; the ego is actor {new} instead"
             ));
             id = new;
         }
-        Ok((id, length, width))
+        Ok(EgoIdentity { id, length, width })
     }
 }
 
-impl Sink {
-    fn time(&mut self, stamp: Option<i64>, log_time: u64) -> (i64, f64) {
-        let ns = stamp.unwrap_or(log_time.min(i64::MAX as u64) as i64);
-        let t0 = *self.t0.get_or_insert(ns);
-        self.min_ns = self.min_ns.min(ns);
-        (ns, ns.wrapping_sub(t0) as f64 / 1e9)
+fn unknown_channel(sequence: u32, channel: u16) -> IngestErrorKind {
+    mcap_err(format!(
+        "message {sequence} refers to channel {channel}, which is not defined before it"
+    ))
+}
+
+/// Opcode of the empty private record fed after each chunk: when the reader yields it, the
+/// chunk before it has been read completely.
+const OP_SENTINEL: u8 = 0x80;
+const SENTINEL: [u8; 9] = [OP_SENTINEL, 0, 0, 0, 0, 0, 0, 0, 0];
+
+/// One thread's chunk decoder: a sans-I/O reader kept across chunks (so its buffers are
+/// allocated once per thread, not once per chunk), the channel decoders, and a capacity hint
+/// for per-actor rows learnt from the previous chunk.
+struct Worker {
+    reader: LinearReader,
+    file_len: usize,
+    dec: Decoders,
+    hint: usize,
+}
+
+impl Worker {
+    fn new(dec: Decoders, file_len: usize) -> Self {
+        Worker {
+            reader: Self::reader(file_len),
+            file_len,
+            dec,
+            hint: 0,
+        }
     }
 
-    fn push_object(&mut self, stamp: Option<i64>, log_time: u64, o: &ObjectSample) {
-        let (_, t) = self.time(stamp, log_time);
-        let (length, width) = self.object_size(o);
-        if let Some(c) = o.classification {
-            self.classes[c as usize] += 1;
+    fn reader(file_len: usize) -> LinearReader {
+        LinearReader::new_with_options(
+            LinearReaderOptions::default()
+                .with_skip_start_magic(true)
+                .with_skip_end_magic(true)
+                .with_validate_chunk_crcs(true)
+                .with_record_length_limit(file_len),
+        )
+    }
+
+    /// Decompresses and decodes one chunk record (opcode, length and body; `at` is its offset in
+    /// the file): the chunk CRC is checked, no record may be longer than the file, and messages
+    /// are decoded straight from the decompressed bytes. After an error the reader is replaced.
+    fn chunk(&mut self, rec: &[u8], at: usize, known: &[u16]) -> Result<Part, ChunkErr> {
+        let r = self.chunk_inner(rec, at, known);
+        if r.is_err() {
+            self.reader = Self::reader(self.file_len);
         }
-        let id = u64::from(o.id);
-        self.max_obj_id = Some(self.max_obj_id.map_or(id, |m| m.max(id)));
-        self.default_id_taken |= id == DEFAULT_EGO_ID;
-        let next = self.actors.len();
-        let k = *self.index.entry(o.id).or_insert(next);
-        if k == next {
-            // An actor can appear at most once per remaining array. Reserving that much costs
-            // address space only (untouched pages are not resident) and saves the copies of
-            // repeated growth; the total stays within (arrays x most objects per array).
-            let want = self.arrays_left;
-            let budget = self
-                .arrays_left
-                .saturating_mul(self.max_per_array.max(1) + 1);
-            let cap = if self.reserved.saturating_add(want) <= budget {
-                want
-            } else {
-                0
+        r
+    }
+
+    fn chunk_inner(&mut self, rec: &[u8], at: usize, known: &[u16]) -> Result<Part, ChunkErr> {
+        let mut part = Part::with_hint(self.hint);
+        let (file_len, total) = (self.file_len, rec.len() + SENTINEL.len());
+        let mut fed = 0usize;
+        let bad = |e: &mcap::McapError, fed: usize| ChunkErr::Kind(explain(e, at + fed, file_len));
+        loop {
+            let Some(ev) = self.reader.next_event() else {
+                return Err(bad(&mcap::McapError::UnexpectedEoc, fed));
             };
-            self.reserved += cap;
-            self.actors.push((o.id, Vec::with_capacity(cap)));
+            match ev.map_err(|e| bad(&e, fed))? {
+                LinearReadEvent::ReadRequest(n) => {
+                    if fed == total {
+                        // The chunk wants more bytes than its record holds.
+                        return Err(bad(&mcap::McapError::UnexpectedEoc, fed));
+                    }
+                    let n = n.min(total - fed);
+                    let buf = self.reader.insert(n);
+                    for (k, b) in buf.iter_mut().enumerate() {
+                        let i = fed + k;
+                        *b = if i < rec.len() {
+                            rec[i]
+                        } else {
+                            SENTINEL[i - rec.len()]
+                        };
+                    }
+                    self.reader.notify_read(n);
+                    fed += n;
+                }
+                LinearReadEvent::Record { data, opcode } => match opcode {
+                    OP_SENTINEL if fed == total => break,
+                    OP_MESSAGE => {
+                        let Record::Message { header: h, data } =
+                            mcap::parse_record(opcode, data).map_err(|e| bad(&e, fed))?
+                        else {
+                            continue;
+                        };
+                        if known.binary_search(&h.channel_id).is_err() {
+                            return Err(ChunkErr::Kind(unknown_channel(h.sequence, h.channel_id)));
+                        }
+                        part.message(&mut self.dec, h.channel_id, h.log_time, &data)
+                            .map_err(ChunkErr::Msg)?;
+                    }
+                    OP_CHANNEL => {
+                        let rec = mcap::parse_record(opcode, data).map_err(|e| bad(&e, fed))?;
+                        if let Record::Channel(c) = rec {
+                            if known.binary_search(&c.id).is_err() {
+                                return Err(ChunkErr::Fallback);
+                            }
+                        }
+                    }
+                    _ => {}
+                },
+            }
         }
-        let nan_if_inf = |v: f64| if v.is_finite() { v } else { f64::NAN };
-        self.actors[k].1.push([
-            t,
-            o.x,
-            o.y,
-            o.yaw,
-            o.vx,
-            o.vy,
-            nan_if_inf(o.ax),
-            nan_if_inf(o.ay),
-            length,
-            width,
-        ]);
-        self.n_rows += 1;
-    }
-
-    fn object_size(&mut self, o: &ObjectSample) -> (f64, f64) {
-        let ok = |v: f64| v.is_finite() && v > 0.0;
-        let [d0, d1, _] = o.dims;
-        match o.shape_type {
-            map::SHAPE_BOX if ok(d0) && ok(d1) => return (d0, d1),
-            map::SHAPE_SPHERE if ok(d0) => return (2.0 * d0, 2.0 * d0),
-            map::SHAPE_CYLINDER | map::SHAPE_CONE if ok(d1) => return (2.0 * d1, 2.0 * d1),
-            _ => {}
-        }
-        self.bad_shapes += 1;
-        (DEFAULT_EGO_LENGTH, DEFAULT_EGO_WIDTH)
+        self.hint = part.largest_actor();
+        Ok(part)
     }
 }
 

@@ -11,6 +11,7 @@ pub mod container;
 pub mod layout;
 pub mod map;
 pub mod msgdefs;
+pub mod part;
 pub mod plan;
 pub mod schema;
 pub mod synth;

@@ -1,0 +1,353 @@
+//! Decoded samples of one run of MCAP messages (one chunk when chunks are decoded in parallel,
+//! the whole file when it is streamed), kept per actor with absolute nanosecond times, and the
+//! merge of the runs, in file order, straight into the frame builder's columns.
+//!
+//! A run knows nothing of the others: it records the first stamp it saw, its per-channel message
+//! counts and the statistics the warnings need, so runs decoded on different threads merge to
+//! exactly what one sequential pass would give.
+
+use super::cdr::CdrError;
+use super::map::{self, ObjectSample, ObjectsDecoder, OdomDecoder, OdomSample};
+use crate::frame::{Columns, Role};
+use crate::ingest::mcap::{DEFAULT_EGO_ID, DEFAULT_EGO_LENGTH, DEFAULT_EGO_WIDTH};
+use std::collections::HashMap;
+
+/// One ego sample: absolute time (ns) and the decoded odometry.
+#[derive(Clone, Copy, Debug)]
+pub struct EgoRow {
+    pub ns: i64,
+    pub s: OdomSample,
+}
+
+/// One object sample: absolute time (ns); x, y, yaw, vx, vy, ax, ay (NaN: absent), length, width.
+#[derive(Clone, Copy, Debug)]
+pub struct ObjRow {
+    pub ns: i64,
+    pub v: [f64; 9],
+}
+
+/// Hashes actor ids (u32) with one multiplication.
+#[derive(Default)]
+pub struct IdHasher(u64);
+
+impl std::hash::Hasher for IdHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.0 = u64::from(i).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+type IdMap = HashMap<u32, usize, std::hash::BuildHasherDefault<IdHasher>>;
+
+/// The decoders of the two mapped channels (channel id, decoder); cloned per thread.
+#[derive(Clone, Debug, Default)]
+pub struct Decoders {
+    pub odom: Option<(u16, OdomDecoder)>,
+    pub objs: Option<(u16, ObjectsDecoder)>,
+}
+
+/// A message that failed to decode, located within its run (resolved to a file-wide message
+/// number by the caller, who knows the earlier runs' counts).
+#[derive(Debug)]
+pub struct MsgError {
+    pub channel: u16,
+    /// Index of the message among this run's messages of `channel`.
+    pub index: u64,
+    pub log_time: u64,
+    pub err: CdrError,
+}
+
+/// Samples and statistics of one run of messages.
+#[derive(Debug)]
+pub struct Part {
+    pub ego: Vec<EgoRow>,
+    pub actors: Vec<(u32, Vec<ObjRow>)>,
+    index: IdMap,
+    /// Actor index of the object at each position of the previous array (arrays usually list
+    /// the same objects in the same order, which saves the hash lookup).
+    recent: Vec<usize>,
+    pub n_rows: usize,
+    /// Time of the first sample, ns (the frame's `t = 0` when this is the first run with one).
+    pub first_ns: Option<i64>,
+    pub min_ns: i64,
+    pub max_obj_id: Option<u64>,
+    /// An object uses the default ego id (0).
+    pub default_id_taken: bool,
+    pub bad_shapes: u64,
+    pub classes: Box<[u64; 256]>,
+    /// Messages per channel id, in order of first appearance.
+    pub counts: Vec<(u16, u64)>,
+    /// Capacity of each new actor's rows.
+    hint: usize,
+}
+
+impl Default for Part {
+    fn default() -> Self {
+        Part {
+            ego: Vec::new(),
+            actors: Vec::new(),
+            index: IdMap::default(),
+            recent: Vec::new(),
+            n_rows: 0,
+            first_ns: None,
+            min_ns: i64::MAX,
+            max_obj_id: None,
+            default_id_taken: false,
+            bad_shapes: 0,
+            classes: Box::new([0; 256]),
+            counts: Vec::new(),
+            hint: 0,
+        }
+    }
+}
+
+impl Part {
+    /// An empty run whose per-actor (and ego) rows have room for `hint` samples each.
+    pub fn with_hint(hint: usize) -> Self {
+        Part {
+            ego: Vec::with_capacity(hint),
+            hint,
+            ..Part::default()
+        }
+    }
+
+    /// Most samples any one actor (or the ego) has in this run, plus some slack: a capacity
+    /// hint for the next run of similar length.
+    pub fn largest_actor(&self) -> usize {
+        let most = self
+            .actors
+            .iter()
+            .map(|a| a.1.len())
+            .chain(std::iter::once(self.ego.len()))
+            .max()
+            .unwrap_or(0);
+        most + most / 8 + 4
+    }
+
+    /// Counts a message of `channel`; returns its index among this run's messages of it.
+    #[inline]
+    fn count(&mut self, channel: u16) -> u64 {
+        if let Some(c) = self.counts.iter_mut().find(|c| c.0 == channel) {
+            c.1 += 1;
+            return c.1 - 1;
+        }
+        self.counts.push((channel, 1));
+        0
+    }
+
+    /// This run's message count of `channel`.
+    pub fn count_of(&self, channel: u16) -> u64 {
+        self.counts
+            .iter()
+            .find(|c| c.0 == channel)
+            .map_or(0, |c| c.1)
+    }
+
+    /// Decodes one message of a known channel (skipped unless it is a mapped one).
+    pub fn message(
+        &mut self,
+        dec: &mut Decoders,
+        channel: u16,
+        log_time: u64,
+        data: &[u8],
+    ) -> Result<(), MsgError> {
+        let index = self.count(channel);
+        let err = |err| MsgError {
+            channel,
+            index,
+            log_time,
+            err,
+        };
+        if let Some((_, d)) = dec.odom.as_mut().filter(|(c, _)| *c == channel) {
+            let s = d.decode(data).map_err(err)?;
+            let ns = self.time(s.stamp_ns, log_time);
+            self.ego.push(EgoRow { ns, s });
+        } else if let Some((_, d)) = dec.objs.as_mut().filter(|(c, _)| *c == channel) {
+            let mut pos = 0usize;
+            d.decode(data, &mut |t, o| {
+                self.push_object(pos, t, log_time, o);
+                pos += 1;
+            })
+            .map_err(err)?;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn time(&mut self, stamp: Option<i64>, log_time: u64) -> i64 {
+        let ns = stamp.unwrap_or(log_time.min(i64::MAX as u64) as i64);
+        self.first_ns.get_or_insert(ns);
+        self.min_ns = self.min_ns.min(ns);
+        ns
+    }
+
+    /// Index of actor `id` in `actors` (added when new), trying the previous array's object at
+    /// the same position first.
+    #[inline]
+    fn actor(&mut self, pos: usize, id: u32) -> usize {
+        if let Some(&k) = self.recent.get(pos) {
+            if self.actors[k].0 == id {
+                return k;
+            }
+        }
+        let next = self.actors.len();
+        let k = *self.index.entry(id).or_insert(next);
+        if k == next {
+            self.actors.push((id, Vec::with_capacity(self.hint)));
+        }
+        if pos < self.recent.len() {
+            self.recent[pos] = k;
+        } else {
+            self.recent.push(k);
+        }
+        k
+    }
+
+    fn push_object(&mut self, pos: usize, stamp: Option<i64>, log_time: u64, o: &ObjectSample) {
+        let ns = self.time(stamp, log_time);
+        let (length, width) = self.object_size(o);
+        if let Some(c) = o.classification {
+            self.classes[c as usize] += 1;
+        }
+        let id = u64::from(o.id);
+        self.max_obj_id = Some(self.max_obj_id.map_or(id, |m| m.max(id)));
+        self.default_id_taken |= id == DEFAULT_EGO_ID;
+        let k = self.actor(pos, o.id);
+        let nan_if_inf = |v: f64| if v.is_finite() { v } else { f64::NAN };
+        self.actors[k].1.push(ObjRow {
+            ns,
+            v: [
+                o.x,
+                o.y,
+                o.yaw,
+                o.vx,
+                o.vy,
+                nan_if_inf(o.ax),
+                nan_if_inf(o.ay),
+                length,
+                width,
+            ],
+        });
+        self.n_rows += 1;
+    }
+
+    fn object_size(&mut self, o: &ObjectSample) -> (f64, f64) {
+        let ok = |v: f64| v.is_finite() && v > 0.0;
+        let [d0, d1, _] = o.dims;
+        match o.shape_type {
+            map::SHAPE_BOX if ok(d0) && ok(d1) => return (d0, d1),
+            map::SHAPE_SPHERE if ok(d0) => return (2.0 * d0, 2.0 * d0),
+            map::SHAPE_CYLINDER | map::SHAPE_CONE if ok(d1) => return (2.0 * d1, 2.0 * d1),
+            _ => {}
+        }
+        self.bad_shapes += 1;
+        (DEFAULT_EGO_LENGTH, DEFAULT_EGO_WIDTH)
+    }
+}
+
+/// What the runs add up to (merged in file order).
+#[derive(Debug)]
+pub struct Totals {
+    pub t0: Option<i64>,
+    pub min_ns: i64,
+    pub max_obj_id: Option<u64>,
+    pub default_id_taken: bool,
+    pub bad_shapes: u64,
+    pub classes: Box<[u64; 256]>,
+    pub n_ego: usize,
+    pub n_rows: usize,
+}
+
+impl Totals {
+    pub fn of(parts: &[Part]) -> Totals {
+        let mut t = Totals {
+            t0: None,
+            min_ns: i64::MAX,
+            max_obj_id: None,
+            default_id_taken: false,
+            bad_shapes: 0,
+            classes: Box::new([0; 256]),
+            n_ego: 0,
+            n_rows: 0,
+        };
+        for p in parts {
+            t.t0 = t.t0.or(p.first_ns);
+            t.min_ns = t.min_ns.min(p.min_ns);
+            t.max_obj_id = t.max_obj_id.max(p.max_obj_id);
+            t.default_id_taken |= p.default_id_taken;
+            t.bad_shapes += p.bad_shapes;
+            for (a, b) in t.classes.iter_mut().zip(p.classes.iter()) {
+                *a += b;
+            }
+            t.n_ego += p.ego.len();
+            t.n_rows += p.n_rows + p.ego.len();
+        }
+        t
+    }
+}
+
+/// The ego's identity in the frame.
+#[derive(Clone, Copy, Debug)]
+pub struct EgoIdentity {
+    pub id: u64,
+    pub length: f64,
+    pub width: f64,
+}
+
+/// Merges the runs (in file order) into frame columns sorted by (actor id, file order): the
+/// ego first among equal ids, as the sequential reader did. `t` counts from `t0` (ns). Each
+/// run's rows are freed as soon as they are copied.
+pub fn merge(parts: &mut [Part], ego: EgoIdentity, t0: i64, n_rows: usize) -> Columns {
+    let mut ids: Vec<u32> = parts
+        .iter()
+        .flat_map(|p| p.actors.iter().map(|a| a.0))
+        .collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let mut order: Vec<(u64, bool)> = ids.iter().map(|&i| (u64::from(i), true)).collect();
+    order.push((ego.id, false));
+    order.sort_unstable();
+    let mut c = Columns::with_capacity(n_rows);
+    let secs = |ns: i64| ns.wrapping_sub(t0) as f64 / 1e9;
+    for (id, is_obj) in order {
+        if !is_obj {
+            for p in parts.iter_mut() {
+                for r in std::mem::take(&mut p.ego) {
+                    let s = r.s;
+                    c.push(
+                        secs(r.ns),
+                        id,
+                        Role::Ego,
+                        [s.x, s.y, s.yaw, s.vx, s.vy, f64::NAN, f64::NAN],
+                        (ego.length, ego.width),
+                    );
+                }
+            }
+            continue;
+        }
+        let key = id as u32;
+        for p in parts.iter_mut() {
+            let Some(&k) = p.index.get(&key) else {
+                continue;
+            };
+            for r in std::mem::take(&mut p.actors[k].1) {
+                let v = r.v;
+                c.push(
+                    secs(r.ns),
+                    id,
+                    Role::Other,
+                    [v[0], v[1], v[2], v[3], v[4], v[5], v[6]],
+                    (v[7], v[8]),
+                );
+            }
+        }
+    }
+    c
+}
