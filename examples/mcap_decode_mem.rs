@@ -15,6 +15,8 @@ use std::path::Path;
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {
+    // `RUST_LOG=debug` prints the reader's phase timings.
+    env_logger::init();
     let args: Vec<String> = std::env::args().collect();
     let (mode, path) = match args.as_slice() {
         [_, m, p] => (m.as_str(), Path::new(p)),

@@ -70,6 +70,24 @@ impl Columns {
         self.f[8].push(size.1);
     }
 
+    /// Columns filled elsewhere (e.g. in parallel): `f` is x, y, yaw, vx, vy, ax, ay, length,
+    /// width. `None` unless every column has as many rows as `t`.
+    pub fn from_vecs(
+        t: Vec<f64>,
+        actor_id: Vec<u64>,
+        role: Vec<Role>,
+        f: [Vec<f64>; 9],
+    ) -> Option<Self> {
+        let n = t.len();
+        let same = actor_id.len() == n && role.len() == n && f.iter().all(|c| c.len() == n);
+        same.then_some(Columns {
+            t,
+            actor_id,
+            role,
+            f,
+        })
+    }
+
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.t.len()

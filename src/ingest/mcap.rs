@@ -127,6 +127,7 @@ impl<'o> State<'o> {
                 data.len()
             )));
         }
+        let clock = std::time::Instant::now();
         precheck_chunks(data)?;
         // A damaged summary is left to the linear passes, which report it.
         let summary = mcap::Summary::read(data).ok().flatten();
@@ -134,11 +135,20 @@ impl<'o> State<'o> {
         if let Some(s) = &summary {
             st.check_candidates(s)?;
             if !s.channels.is_empty() && !s.chunk_indexes.is_empty() && st.run_chunked(data, s)? {
+                log::debug!(
+                    "mcap: {} chunks decoded in parallel in {:.1} ms",
+                    st.parts.len(),
+                    clock.elapsed().as_secs_f64() * 1e3
+                );
                 return Ok(st);
             }
             st = State::new(opts);
         }
         st.run(data)?;
+        log::debug!(
+            "mcap: decoded sequentially in {:.1} ms",
+            clock.elapsed().as_secs_f64() * 1e3
+        );
         Ok(st)
     }
 
@@ -496,10 +506,19 @@ impl<'o> State<'o> {
         let t0 = totals.t0.unwrap_or(0);
         // ROS messages are SI by REP 103, so the builder's unit heuristics (km/h detection) are
         // off.
-        let columns = part::merge(&mut self.parts, ego, t0, totals.n_rows);
+        let clock = std::time::Instant::now();
+        let columns = part::merge(&self.parts, ego, t0)
+            .ok_or_else(|| err(mcap_err("internal error: inconsistent row counts")))?;
         self.parts = Vec::new();
+        let merged = clock.elapsed();
         let builder = FrameBuilder::from_columns(columns).trusted();
         let (frame, w) = builder.finish().map_err(|e| err(e.into()))?;
+        log::debug!(
+            "mcap: merged {} rows in {:.1} ms, frame built and validated in {:.1} ms",
+            frame.len(),
+            merged.as_secs_f64() * 1e3,
+            (clock.elapsed() - merged).as_secs_f64() * 1e3
+        );
         warnings.extend(w);
         let frame = if totals.min_ns < t0 {
             shift_time(frame, (t0 - totals.min_ns) as f64 / 1e9).map_err(err)?
@@ -669,14 +688,11 @@ impl Worker {
                     }
                     let n = n.min(total - fed);
                     let buf = self.reader.insert(n);
-                    for (k, b) in buf.iter_mut().enumerate() {
-                        let i = fed + k;
-                        *b = if i < rec.len() {
-                            rec[i]
-                        } else {
-                            SENTINEL[i - rec.len()]
-                        };
-                    }
+                    // The record's bytes, then (once they are all fed) the sentinel's.
+                    let from_rec = n.min(rec.len().saturating_sub(fed));
+                    buf[..from_rec].copy_from_slice(&rec[fed..fed + from_rec]);
+                    let s = fed + from_rec - rec.len().min(fed + from_rec);
+                    buf[from_rec..].copy_from_slice(&SENTINEL[s..s + n - from_rec]);
                     self.reader.notify_read(n);
                     fed += n;
                 }

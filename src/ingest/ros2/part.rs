@@ -301,10 +301,29 @@ pub struct EgoIdentity {
     pub width: f64,
 }
 
-/// Merges the runs (in file order) into frame columns sorted by (actor id, file order): the
-/// ego first among equal ids, as the sequential reader did. `t` counts from `t0` (ns). Each
-/// run's rows are freed as soon as they are copied.
-pub fn merge(parts: &mut [Part], ego: EgoIdentity, t0: i64, n_rows: usize) -> Columns {
+/// Where one actor's rows go: its id and role, and the runs' rows (in file order).
+struct Segment<'p> {
+    id: u64,
+    role: Role,
+    ego: Vec<&'p [EgoRow]>,
+    objs: Vec<&'p [ObjRow]>,
+    len: usize,
+}
+
+/// One actor's share of the output columns.
+struct Out<'c> {
+    t: &'c mut [f64],
+    id: &'c mut [u64],
+    role: &'c mut [Role],
+    f: [&'c mut [f64]; 9],
+}
+
+/// Merges the runs (in file order) into frame columns sorted by (actor id, file order), the
+/// ego first among equal ids as the sequential reader had it; `t` counts from `t0` (ns). Actors
+/// are copied in parallel, each into its own slice of the columns. `None` only if the runs'
+/// row counts are inconsistent (an internal error).
+pub fn merge(parts: &[Part], ego: EgoIdentity, t0: i64) -> Option<Columns> {
+    use rayon::prelude::*;
     let mut ids: Vec<u32> = parts
         .iter()
         .flat_map(|p| p.actors.iter().map(|a| a.0))
@@ -314,40 +333,125 @@ pub fn merge(parts: &mut [Part], ego: EgoIdentity, t0: i64, n_rows: usize) -> Co
     let mut order: Vec<(u64, bool)> = ids.iter().map(|&i| (u64::from(i), true)).collect();
     order.push((ego.id, false));
     order.sort_unstable();
-    let mut c = Columns::with_capacity(n_rows);
-    let secs = |ns: i64| ns.wrapping_sub(t0) as f64 / 1e9;
-    for (id, is_obj) in order {
-        if !is_obj {
-            for p in parts.iter_mut() {
-                for r in std::mem::take(&mut p.ego) {
-                    let s = r.s;
-                    c.push(
-                        secs(r.ns),
-                        id,
-                        Role::Ego,
-                        [s.x, s.y, s.yaw, s.vx, s.vy, f64::NAN, f64::NAN],
-                        (ego.length, ego.width),
-                    );
+    let segments: Vec<Segment<'_>> = order
+        .into_iter()
+        .map(|(id, is_obj)| {
+            let mut s = Segment {
+                id,
+                role: if is_obj { Role::Other } else { Role::Ego },
+                ego: Vec::new(),
+                objs: Vec::new(),
+                len: 0,
+            };
+            for p in parts {
+                if !is_obj {
+                    s.len += p.ego.len();
+                    s.ego.push(&p.ego);
+                } else if let Some(&k) = p.index.get(&(id as u32)) {
+                    s.len += p.actors[k].1.len();
+                    s.objs.push(&p.actors[k].1);
                 }
             }
-            continue;
+            s
+        })
+        .collect();
+    let n: usize = segments.iter().map(|s| s.len).sum();
+    // Zeroed allocations come from calloc/mmap: no pass over the memory before it is written.
+    let mut t = vec![0.0; n];
+    let mut idc = vec![0u64; n];
+    let mut role = vec![Role::Other; n];
+    let mut f: [Vec<f64>; 9] = std::array::from_fn(|_| vec![0.0; n]);
+    {
+        let mut rest = Out {
+            t: &mut t,
+            id: &mut idc,
+            role: &mut role,
+            f: {
+                let [a, b, c, d, e, g, h, i, j] = &mut f;
+                [a, b, c, d, e, g, h, i, j].map(|v| v.as_mut_slice())
+            },
+        };
+        let mut outs = Vec::with_capacity(segments.len());
+        for s in &segments {
+            let (head, tail) = split(rest, s.len)?;
+            outs.push(head);
+            rest = tail;
         }
-        let key = id as u32;
-        for p in parts.iter_mut() {
-            let Some(&k) = p.index.get(&key) else {
-                continue;
-            };
-            for r in std::mem::take(&mut p.actors[k].1) {
-                let v = r.v;
-                c.push(
-                    secs(r.ns),
-                    id,
-                    Role::Other,
-                    [v[0], v[1], v[2], v[3], v[4], v[5], v[6]],
-                    (v[7], v[8]),
-                );
+        let secs = |ns: i64| ns.wrapping_sub(t0) as f64 / 1e9;
+        segments
+            .par_iter()
+            .zip(outs.into_par_iter())
+            .for_each(|(s, o)| fill(s, o, ego, &secs));
+    }
+    Columns::from_vecs(t, idc, role, f)
+}
+
+/// Splits `o` after `k` rows.
+fn split(o: Out<'_>, k: usize) -> Option<(Out<'_>, Out<'_>)> {
+    if k > o.t.len() {
+        return None;
+    }
+    let (t0, t1) = o.t.split_at_mut(k);
+    let (i0, i1) = o.id.split_at_mut(k);
+    let (r0, r1) = o.role.split_at_mut(k);
+    let mut f0: Vec<&mut [f64]> = Vec::with_capacity(9);
+    let mut f1: Vec<&mut [f64]> = Vec::with_capacity(9);
+    for c in o.f {
+        let (a, b) = c.split_at_mut(k);
+        f0.push(a);
+        f1.push(b);
+    }
+    let f0: [&mut [f64]; 9] = f0.try_into().ok()?;
+    let f1: [&mut [f64]; 9] = f1.try_into().ok()?;
+    Some((
+        Out {
+            t: t0,
+            id: i0,
+            role: r0,
+            f: f0,
+        },
+        Out {
+            t: t1,
+            id: i1,
+            role: r1,
+            f: f1,
+        },
+    ))
+}
+
+/// Copies one actor's rows, column by column per run (each run's rows stay in cache).
+fn fill(s: &Segment<'_>, o: Out<'_>, ego: EgoIdentity, secs: &dyn Fn(i64) -> f64) {
+    o.id.fill(s.id);
+    o.role.fill(s.role);
+    let mut at = 0;
+    for rows in &s.ego {
+        let end = at + rows.len();
+        for (d, r) in o.t[at..end].iter_mut().zip(rows.iter()) {
+            *d = secs(r.ns);
+        }
+        let pick: [fn(&OdomSample) -> f64; 5] =
+            [|s| s.x, |s| s.y, |s| s.yaw, |s| s.vx, |s| s.vy];
+        for (c, get) in pick.iter().enumerate() {
+            for (d, r) in o.f[c][at..end].iter_mut().zip(rows.iter()) {
+                *d = get(&r.s);
             }
         }
+        o.f[5][at..end].fill(f64::NAN);
+        o.f[6][at..end].fill(f64::NAN);
+        o.f[7][at..end].fill(ego.length);
+        o.f[8][at..end].fill(ego.width);
+        at = end;
     }
-    c
+    for rows in &s.objs {
+        let end = at + rows.len();
+        for (d, r) in o.t[at..end].iter_mut().zip(rows.iter()) {
+            *d = secs(r.ns);
+        }
+        for c in 0..9 {
+            for (d, r) in o.f[c][at..end].iter_mut().zip(rows.iter()) {
+                *d = r.v[c];
+            }
+        }
+        at = end;
+    }
 }

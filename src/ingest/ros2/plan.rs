@@ -26,7 +26,10 @@ enum Count {
 #[derive(Clone, Debug, PartialEq, Default)]
 struct BlockVariant {
     len: u32,
-    /// (offset from the block start, type, slot).
+    /// (offset from the block start, slot) of the `float64` fields: the common case, read in a
+    /// loop without a type dispatch.
+    f64s: Vec<(u32, u32)>,
+    /// (offset from the block start, type, slot) of the other wanted fields.
     taps: Vec<(u32, Prim, u32)>,
 }
 
@@ -191,8 +194,12 @@ impl Builder<'_> {
                 pos = pos.div_ceil(size) * size;
                 for &(idx, slot) in &it.taps {
                     if idx < it.n {
-                        let off = pos + u64::from(idx) * size - r as u64;
-                        v.taps.push((off as u32, it.prim, slot));
+                        let off = (pos + u64::from(idx) * size - r as u64) as u32;
+                        if it.prim == Prim::F64 {
+                            v.f64s.push((off, slot));
+                        } else {
+                            v.taps.push((off, it.prim, slot));
+                        }
                     }
                 }
                 pos += size * u64::from(it.n);
@@ -361,6 +368,22 @@ fn exec(
                 let v = &variants[r.residue()];
                 let le = r.little_endian();
                 let block = r.take_block(v.len as usize)?;
+                let word = |off: u32| {
+                    let o = off as usize;
+                    block
+                        .get(o..o + 8)
+                        .and_then(|s| <[u8; 8]>::try_from(s).ok())
+                        .unwrap_or([0; 8])
+                };
+                if le {
+                    for &(off, slot) in &v.f64s {
+                        slots[slot as usize] = f64::from_le_bytes(word(off));
+                    }
+                } else {
+                    for &(off, slot) in &v.f64s {
+                        slots[slot as usize] = f64::from_be_bytes(word(off));
+                    }
+                }
                 for &(off, prim, slot) in &v.taps {
                     slots[slot as usize] = prim_at(block, off as usize, prim, le);
                 }
