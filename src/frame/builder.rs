@@ -538,6 +538,50 @@ mod tests {
     }
 
     #[test]
+    fn whole_columns_match_row_by_row_pushes() {
+        let rows: Vec<RawSample> = line(2, 10, 20.0, 1.0)
+            .into_iter()
+            .chain(line(0, 10, 25.0, 0.0))
+            .map(|mut r| {
+                r.yaw = Some(0.0);
+                if r.actor_id == 2 {
+                    (r.ax, r.ay) = (Some(1.0), Some(0.0));
+                }
+                r
+            })
+            .collect();
+        let mut by_row = FrameBuilder::new();
+        let mut cols = Columns::with_capacity(rows.len());
+        for r in &rows {
+            by_row.push(*r);
+            let nan = f64::NAN;
+            cols.push(
+                r.t,
+                r.actor_id,
+                r.role,
+                [
+                    r.x,
+                    r.y,
+                    0.0,
+                    r.vx,
+                    r.vy,
+                    r.ax.unwrap_or(nan),
+                    r.ay.unwrap_or(nan),
+                ],
+                (r.length, r.width),
+            );
+        }
+        assert_eq!(cols.len(), 20);
+        let (a, wa) = by_row.finish().unwrap();
+        let (b, wb) = FrameBuilder::from_columns(cols).finish().unwrap();
+        assert!(a.df().equals(b.df()));
+        assert_eq!(wa, wb);
+        // The ego's missing accelerations were derived (0 at constant speed), not left NaN.
+        assert!(b.track(0).unwrap().ax.iter().all(|&v| v == 0.0));
+        assert!(Columns::from_vecs(vec![0.0], vec![], vec![], Default::default()).is_none());
+    }
+
+    #[test]
     fn sorts_unsorted_rows_and_warns() {
         let mut b = FrameBuilder::new();
         let mut rows = line(1, 10, 20.0, 0.0);

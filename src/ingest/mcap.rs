@@ -1,13 +1,19 @@
 //! ROS 2 bags in MCAP (rosbag2 storage `mcap`, profile `ros2`) read into the canonical frame, and
 //! written from it ([`write`], in [`super::ros2::bag_writer`]).
 //!
-//! Reading memory-maps the file and walks it once with the `mcap` crate's sans-I/O linear reader
-//! (chunks decompressed as they come, zstd and lz4, chunk/data/summary CRCs checked, no record
-//! longer than the file accepted). Topics are picked by schema name:
+//! Reading memory-maps the file. When the summary lists the channels and every message is in a
+//! chunk (as rosbag2 and our writer store bags), one pass of the `mcap` crate's sans-I/O linear
+//! reader over the top-level records checks the data and summary CRCs and record lengths and
+//! finds the chunks, which are then decompressed (zstd, lz4) and decoded in parallel on the rayon
+//! pool, each into its own run of samples ([`super::ros2::chunks`], [`super::ros2::part`]); the
+//! runs are merged in file order, so the result is the same as one sequential pass. Otherwise
+//! (no summary, messages outside chunks) the file is read in one sequential pass, chunks
+//! decompressed as they come. Either way chunk CRCs are checked and no record longer than the
+//! file is accepted. Topics are picked by schema name:
 //! `nav_msgs/msg/Odometry` is the ego, `derived_object_msgs/msg/ObjectArray` the others
 //! ([`ReadOptions::ego_topic`] / [`ReadOptions::objects_topic`] override). Each picked topic's
 //! schema text is parsed and compiled, and its messages are decoded by a field-extraction
-//! [`Plan`](super::ros2::plan::Plan) straight into the frame builder.
+//! [`Plan`](super::ros2::plan::Plan); the merged columns go to the frame builder whole.
 //!
 //! Conventions: the ego is actor [`DEFAULT_EGO_ID`] (0) of [`DEFAULT_EGO_LENGTH`] x
 //! [`DEFAULT_EGO_WIDTH`] m unless the bag's `mlcp_audit.ego` metadata record says otherwise (our
@@ -16,6 +22,7 @@
 //! non-zero, else the MCAP log time; `t` counts from the first sample,
 //! [`LogMeta::start_time_ns`] keeps it absolute. The ego's acceleration is not in Odometry: the frame builder derives it.
 
+use super::ros2::chunks::{unknown_channel, ChunkErr, Worker, OP_CHUNK, OP_MESSAGE};
 use super::ros2::map::{ObjectsDecoder, OdomDecoder};
 use super::ros2::part::{self, Decoders, EgoIdentity, MsgError, Part, Totals};
 use super::ros2::{msgdefs, schema};
@@ -55,6 +62,13 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Log, IngestError> {
     st.finish(path)
 }
 
+/// How many runs a bag decodes into: one per chunk on the parallel path, 1 when read
+/// sequentially (for tests of the two paths).
+#[cfg(test)]
+pub(crate) fn runs_of(data: &[u8], opts: &ReadOptions) -> Result<usize, IngestErrorKind> {
+    State::decode(data, opts).map(|s| s.parts.len())
+}
+
 /// Reads a bag already in memory (`path` only names it in errors and metadata).
 pub fn read_bytes(path: &Path, data: &[u8], opts: &ReadOptions) -> Result<Log, IngestError> {
     State::decode(data, opts)
@@ -90,18 +104,6 @@ struct State<'o> {
     parts: Vec<Part>,
     meta: BTreeMap<String, String>,
 }
-
-/// Why a chunk decoded on its own did not give a [`Part`].
-enum ChunkErr {
-    Kind(IngestErrorKind),
-    Msg(MsgError),
-    /// The chunk defines a channel the summary does not list: read the file sequentially.
-    Fallback,
-}
-
-const OP_MESSAGE: u8 = 0x05;
-const OP_CHUNK: u8 = 0x06;
-const OP_CHANNEL: u8 = 0x04;
 
 impl<'o> State<'o> {
     fn new(opts: &'o ReadOptions) -> Self {
@@ -188,7 +190,11 @@ impl<'o> State<'o> {
     /// which are then decompressed and decoded on the rayon pool, each into its own [`Part`].
     /// Returns `false` (nothing decoded) when the file needs the sequential pass instead: a
     /// message outside any chunk, or a chunk defining a channel the summary lacks.
-    fn run_chunked(&mut self, data: &[u8], summary: &mcap::Summary) -> Result<bool, IngestErrorKind> {
+    fn run_chunked(
+        &mut self,
+        data: &[u8],
+        summary: &mcap::Summary,
+    ) -> Result<bool, IngestErrorKind> {
         let mut schemas: Vec<_> = summary.schemas.values().collect();
         schemas.sort_by_key(|s| s.id);
         for s in schemas {
@@ -558,11 +564,7 @@ impl<'o> State<'o> {
                 totals.bad_shapes
             ));
         }
-        let classes = totals
-            .classes
-            .iter()
-            .enumerate()
-            .filter(|(_, n)| **n > 0);
+        let classes = totals.classes.iter().enumerate().filter(|(_, n)| **n > 0);
         let non_vehicle: u64 = classes
             .clone()
             .filter(|(c, _)| !matches!(*c, 6..=9))
@@ -616,114 +618,6 @@ impl<'o> State<'o> {
             id = new;
         }
         Ok(EgoIdentity { id, length, width })
-    }
-}
-
-fn unknown_channel(sequence: u32, channel: u16) -> IngestErrorKind {
-    mcap_err(format!(
-        "message {sequence} refers to channel {channel}, which is not defined before it"
-    ))
-}
-
-/// Opcode of the empty private record fed after each chunk: when the reader yields it, the
-/// chunk before it has been read completely.
-const OP_SENTINEL: u8 = 0x80;
-const SENTINEL: [u8; 9] = [OP_SENTINEL, 0, 0, 0, 0, 0, 0, 0, 0];
-
-/// One thread's chunk decoder: a sans-I/O reader kept across chunks (so its buffers are
-/// allocated once per thread, not once per chunk), the channel decoders, and a capacity hint
-/// for per-actor rows learnt from the previous chunk.
-struct Worker {
-    reader: LinearReader,
-    file_len: usize,
-    dec: Decoders,
-    hint: usize,
-}
-
-impl Worker {
-    fn new(dec: Decoders, file_len: usize) -> Self {
-        Worker {
-            reader: Self::reader(file_len),
-            file_len,
-            dec,
-            hint: 0,
-        }
-    }
-
-    fn reader(file_len: usize) -> LinearReader {
-        LinearReader::new_with_options(
-            LinearReaderOptions::default()
-                .with_skip_start_magic(true)
-                .with_skip_end_magic(true)
-                .with_validate_chunk_crcs(true)
-                .with_record_length_limit(file_len),
-        )
-    }
-
-    /// Decompresses and decodes one chunk record (opcode, length and body; `at` is its offset in
-    /// the file): the chunk CRC is checked, no record may be longer than the file, and messages
-    /// are decoded straight from the decompressed bytes. After an error the reader is replaced.
-    fn chunk(&mut self, rec: &[u8], at: usize, known: &[u16]) -> Result<Part, ChunkErr> {
-        let r = self.chunk_inner(rec, at, known);
-        if r.is_err() {
-            self.reader = Self::reader(self.file_len);
-        }
-        r
-    }
-
-    fn chunk_inner(&mut self, rec: &[u8], at: usize, known: &[u16]) -> Result<Part, ChunkErr> {
-        let mut part = Part::with_hint(self.hint);
-        let (file_len, total) = (self.file_len, rec.len() + SENTINEL.len());
-        let mut fed = 0usize;
-        let bad = |e: &mcap::McapError, fed: usize| ChunkErr::Kind(explain(e, at + fed, file_len));
-        loop {
-            let Some(ev) = self.reader.next_event() else {
-                return Err(bad(&mcap::McapError::UnexpectedEoc, fed));
-            };
-            match ev.map_err(|e| bad(&e, fed))? {
-                LinearReadEvent::ReadRequest(n) => {
-                    if fed == total {
-                        // The chunk wants more bytes than its record holds.
-                        return Err(bad(&mcap::McapError::UnexpectedEoc, fed));
-                    }
-                    let n = n.min(total - fed);
-                    let buf = self.reader.insert(n);
-                    // The record's bytes, then (once they are all fed) the sentinel's.
-                    let from_rec = n.min(rec.len().saturating_sub(fed));
-                    buf[..from_rec].copy_from_slice(&rec[fed..fed + from_rec]);
-                    let s = fed + from_rec - rec.len().min(fed + from_rec);
-                    buf[from_rec..].copy_from_slice(&SENTINEL[s..s + n - from_rec]);
-                    self.reader.notify_read(n);
-                    fed += n;
-                }
-                LinearReadEvent::Record { data, opcode } => match opcode {
-                    OP_SENTINEL if fed == total => break,
-                    OP_MESSAGE => {
-                        let Record::Message { header: h, data } =
-                            mcap::parse_record(opcode, data).map_err(|e| bad(&e, fed))?
-                        else {
-                            continue;
-                        };
-                        if known.binary_search(&h.channel_id).is_err() {
-                            return Err(ChunkErr::Kind(unknown_channel(h.sequence, h.channel_id)));
-                        }
-                        part.message(&mut self.dec, h.channel_id, h.log_time, &data)
-                            .map_err(ChunkErr::Msg)?;
-                    }
-                    OP_CHANNEL => {
-                        let rec = mcap::parse_record(opcode, data).map_err(|e| bad(&e, fed))?;
-                        if let Record::Channel(c) = rec {
-                            if known.binary_search(&c.id).is_err() {
-                                return Err(ChunkErr::Fallback);
-                            }
-                        }
-                    }
-                    _ => {}
-                },
-            }
-        }
-        self.hint = part.largest_actor();
-        Ok(part)
     }
 }
 

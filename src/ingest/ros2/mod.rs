@@ -7,6 +7,7 @@
 
 pub mod bag_writer;
 pub mod cdr;
+pub mod chunks;
 pub mod container;
 pub mod layout;
 pub mod map;

@@ -429,8 +429,7 @@ fn fill(s: &Segment<'_>, o: Out<'_>, ego: EgoIdentity, secs: &dyn Fn(i64) -> f64
         for (d, r) in o.t[at..end].iter_mut().zip(rows.iter()) {
             *d = secs(r.ns);
         }
-        let pick: [fn(&OdomSample) -> f64; 5] =
-            [|s| s.x, |s| s.y, |s| s.yaw, |s| s.vx, |s| s.vy];
+        let pick: [fn(&OdomSample) -> f64; 5] = [|s| s.x, |s| s.y, |s| s.yaw, |s| s.vx, |s| s.vy];
         for (c, get) in pick.iter().enumerate() {
             for (d, r) in o.f[c][at..end].iter_mut().zip(rows.iter()) {
                 *d = get(&r.s);
