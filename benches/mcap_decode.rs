@@ -2,7 +2,8 @@
 //! objects, zstd chunks) written at run time with our writer, then
 //! (a) the `mcap` crate merely iterating and decompressing the raw messages (`MessageStream`, and
 //!     the sans-I/O linear reader our reader is built on), and
-//! (b) `ingest::mcap::read`: decoding into the canonical frame, and
+//! (b) `ingest::mcap::read`: decoding into the canonical frame, on a rayon pool of 1 thread (the
+//!     one-core figure) and of 2 threads (chunks decoded in parallel), and
 //! (c) the CDR decoders alone on the already decompressed messages (no MCAP, no frame).
 //! Throughput is in decoded objects (ObjectArray elements).
 //!
@@ -66,16 +67,24 @@ fn bench(c: &mut Criterion) {
             black_box(bytes)
         })
     });
-    g.bench_function("b_read_into_frame", |b| {
-        b.iter(|| {
-            black_box(
-                mcap::read(&path, &ReadOptions::default())
-                    .expect("read")
-                    .frame
-                    .len(),
-            )
-        })
-    });
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        g.bench_function(format!("b_read_into_frame_{threads}_thread"), |b| {
+            b.iter(|| {
+                pool.install(|| {
+                    black_box(
+                        mcap::read(&path, &ReadOptions::default())
+                            .expect("read")
+                            .frame
+                            .len(),
+                    )
+                })
+            })
+        });
+    }
     let msgs: Vec<(bool, Vec<u8>)> = ::mcap::MessageStream::new(&map)
         .expect("stream")
         .map(|m| {

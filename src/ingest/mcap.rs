@@ -22,7 +22,9 @@
 //! non-zero, else the MCAP log time; `t` counts from the first sample,
 //! [`LogMeta::start_time_ns`] keeps it absolute. The ego's acceleration is not in Odometry: the frame builder derives it.
 
-use super::ros2::chunks::{unknown_channel, ChunkErr, Worker, OP_CHUNK, OP_MESSAGE};
+use super::ros2::chunks::{
+    unknown_channel, ChunkErr, Worker, OP_CHANNEL, OP_CHUNK, OP_MESSAGE, OP_METADATA, OP_SCHEMA,
+};
 use super::ros2::map::{ObjectsDecoder, OdomDecoder};
 use super::ros2::part::{self, Decoders, EgoIdentity, MsgError, Part, Totals};
 use super::ros2::{msgdefs, schema};
@@ -130,13 +132,16 @@ impl<'o> State<'o> {
             )));
         }
         let clock = std::time::Instant::now();
-        precheck_chunks(data)?;
+        let chunks = precheck_chunks(data)?;
         // A damaged summary is left to the linear passes, which report it.
         let summary = mcap::Summary::read(data).ok().flatten();
         let mut st = State::new(opts);
         if let Some(s) = &summary {
             st.check_candidates(s)?;
-            if !s.channels.is_empty() && !s.chunk_indexes.is_empty() && st.run_chunked(data, s)? {
+            if !s.channels.is_empty()
+                && !s.chunk_indexes.is_empty()
+                && st.run_chunked(data, s, &chunks)?
+            {
                 log::debug!(
                     "mcap: {} chunks decoded in parallel in {:.1} ms",
                     st.parts.len(),
@@ -185,15 +190,17 @@ impl<'o> State<'o> {
         Ok(())
     }
 
-    /// The parallel pass. Channels come from the summary; one linear pass over the top-level
-    /// records (chunks not opened) checks the container's CRCs and lengths and finds the chunks,
-    /// which are then decompressed and decoded on the rayon pool, each into its own [`Part`].
-    /// Returns `false` (nothing decoded) when the file needs the sequential pass instead: a
-    /// message outside any chunk, or a chunk defining a channel the summary lacks.
+    /// The parallel pass. Channels come from the summary; the chunks found by the container
+    /// precheck are decompressed and decoded on the rayon pool, each into its own [`Part`],
+    /// while one pass of the linear reader over the top-level records (chunks not opened) checks
+    /// the data and summary CRCs and record lengths and confirms the chunk list. Returns `false`
+    /// (nothing kept) when the file needs the sequential pass instead: a message outside any
+    /// chunk, a channel or schema the summary lacks, or chunk lists that disagree.
     fn run_chunked(
         &mut self,
         data: &[u8],
         summary: &mcap::Summary,
+        chunks: &[(usize, usize)],
     ) -> Result<bool, IngestErrorKind> {
         let mut schemas: Vec<_> = summary.schemas.values().collect();
         schemas.sort_by_key(|s| s.id);
@@ -213,17 +220,21 @@ impl<'o> State<'o> {
                 metadata: c.metadata.clone(),
             })?;
         }
-        let Some(chunks) = self.find_chunks(data)? else {
-            return Ok(false);
-        };
         let known: Vec<u16> = self.channels.keys().copied().collect();
-        let results: Vec<Result<Part, ChunkErr>> = chunks
-            .par_iter()
-            .map_init(
-                || Worker::new(self.dec.clone(), data.len()),
-                |w, &(start, end)| w.chunk(&data[start..end], start, &known),
-            )
-            .collect();
+        let dec = &self.dec;
+        let (top, results) = rayon::join(
+            || top_level_pass(data),
+            || {
+                chunks
+                    .par_iter()
+                    .map_init(
+                        || Worker::new(dec.clone(), data.len()),
+                        |w, &(start, end)| w.chunk(&data[start..end], start, &known),
+                    )
+                    .collect::<Vec<Result<Part, ChunkErr>>>()
+            },
+        );
+        // Chunk errors first: the sequential pass meets them before the data section's CRC.
         let mut parts = Vec::with_capacity(results.len());
         for r in results {
             match r {
@@ -239,49 +250,24 @@ impl<'o> State<'o> {
                 }
             }
         }
-        self.parts = parts;
-        Ok(true)
-    }
-
-    /// The top-level pass of [`Self::run_chunked`]: (start, end) of every chunk record, or
-    /// `None` when a message lies outside the chunks.
-    fn find_chunks(&mut self, data: &[u8]) -> Result<Option<Vec<(usize, usize)>>, IngestErrorKind> {
-        let mut reader =
-            LinearReader::new_with_options(Self::reader_options(data).with_emit_chunks(true));
-        let mut chunks = Vec::new();
-        let mut fed = 0usize;
-        while let Some(ev) = reader.next_event() {
-            match ev.map_err(|e| explain(&e, fed, data.len()))? {
-                LinearReadEvent::ReadRequest(n) => {
-                    let n = n.min(data.len() - fed);
-                    reader.insert(n).copy_from_slice(&data[fed..fed + n]);
-                    reader.notify_read(n);
-                    fed += n;
+        let Some(top) = top? else {
+            return Ok(false);
+        };
+        if top.chunks != chunks {
+            return Ok(false);
+        }
+        for rec in top.records {
+            match rec {
+                Record::Channel(c) if !self.channels.contains_key(&c.id) => return Ok(false),
+                Record::Schema { header, .. } if !self.schemas.contains_key(&header.id) => {
+                    return Ok(false)
                 }
-                LinearReadEvent::Record { data: body, opcode } => match opcode {
-                    OP_MESSAGE => return Ok(None),
-                    OP_CHUNK => {
-                        // The reader asks for exactly the bytes it needs, so the record it
-                        // yields ends where the feeding stopped; the opcode and length say so.
-                        let start = fed.checked_sub(body.len() + 9);
-                        let ok = start.is_some_and(|s| {
-                            data[s] == OP_CHUNK
-                                && data[s + 1..s + 9] == (body.len() as u64).to_le_bytes()
-                        });
-                        match start {
-                            Some(s) if ok => chunks.push((s, fed)),
-                            _ => return Ok(None),
-                        }
-                    }
-                    _ => {
-                        let rec = mcap::parse_record(opcode, body)
-                            .map_err(|e| explain(&e, fed, data.len()))?;
-                        self.record(rec)?;
-                    }
-                },
+                Record::Metadata(m) if m.name == METADATA_NAME => self.meta = m.metadata,
+                _ => {}
             }
         }
-        Ok(Some(chunks))
+        self.parts = parts;
+        Ok(true)
     }
 
     /// With a summary, every channel is known up front: several candidates for a role without
@@ -619,6 +605,49 @@ impl<'o> State<'o> {
         }
         Ok(EgoIdentity { id, length, width })
     }
+}
+
+/// What the top-level pass of [`State::run_chunked`] found: the chunk records' (start, end)
+/// and the other top-level records that matter (schemas, channels, metadata).
+struct TopLevel {
+    chunks: Vec<(usize, usize)>,
+    records: Vec<Record<'static>>,
+}
+
+/// One pass of the linear reader over the top-level records, chunks not opened: CRCs of the
+/// data and summary sections and record lengths are checked. `None` when a message lies
+/// outside the chunks.
+fn top_level_pass(data: &[u8]) -> Result<Option<TopLevel>, IngestErrorKind> {
+    let mut reader =
+        LinearReader::new_with_options(State::reader_options(data).with_emit_chunks(true));
+    let mut top = TopLevel {
+        chunks: Vec::new(),
+        records: Vec::new(),
+    };
+    let mut fed = 0usize;
+    while let Some(ev) = reader.next_event() {
+        match ev.map_err(|e| explain(&e, fed, data.len()))? {
+            LinearReadEvent::ReadRequest(n) => {
+                let n = n.min(data.len() - fed);
+                reader.insert(n).copy_from_slice(&data[fed..fed + n]);
+                reader.notify_read(n);
+                fed += n;
+            }
+            LinearReadEvent::Record { data: body, opcode } => match opcode {
+                OP_MESSAGE => return Ok(None),
+                // The reader asks for exactly the bytes it needs, so a chunk record ends where
+                // the feeding stopped.
+                OP_CHUNK => top.chunks.push((fed.saturating_sub(body.len() + 9), fed)),
+                OP_SCHEMA | OP_CHANNEL | OP_METADATA => {
+                    let rec = mcap::parse_record(opcode, body)
+                        .map_err(|e| explain(&e, fed, data.len()))?;
+                    top.records.push(rec.into_owned());
+                }
+                _ => {}
+            },
+        }
+    }
+    Ok(Some(top))
 }
 
 /// Adds `dt` to every `t` (when a later message carried an earlier stamp than the first one).

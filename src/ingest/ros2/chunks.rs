@@ -21,6 +21,8 @@ pub enum ChunkErr {
 pub const OP_MESSAGE: u8 = 0x05;
 pub const OP_CHUNK: u8 = 0x06;
 pub const OP_CHANNEL: u8 = 0x04;
+pub const OP_SCHEMA: u8 = 0x03;
+pub const OP_METADATA: u8 = 0x0C;
 
 pub fn unknown_channel(sequence: u32, channel: u16) -> IngestErrorKind {
     mcap_err(format!(

@@ -41,10 +41,12 @@ pub const MAX_CHUNK_RATIO: u64 = 1024;
 /// Uncompressed chunk sizes up to this are always accepted, bytes.
 pub const MAX_CHUNK_FLOOR: u64 = 64 << 20;
 
-/// Walks the top-level records (length fields only, nothing decompressed) and rejects a chunk
-/// whose claimed uncompressed size does not fit what it stores. Structural damage (a length past
-/// the end) is left to the linear pass, which reports it with more context.
-pub fn precheck_chunks(data: &[u8]) -> Result<(), IngestErrorKind> {
+/// Walks the top-level records of the data section (length fields only, nothing decompressed)
+/// and rejects a chunk whose claimed uncompressed size does not fit what it stores. Returns the
+/// (start, end) of every chunk record found. Structural damage (a length past the end) stops
+/// the walk and is left to the linear pass, which reports it with more context.
+pub fn precheck_chunks(data: &[u8]) -> Result<Vec<(usize, usize)>, IngestErrorKind> {
+    let mut chunks = Vec::new();
     let le64 = |p: usize| {
         data.get(p..p + 8)
             .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
@@ -81,8 +83,9 @@ pub fn precheck_chunks(data: &[u8]) -> Result<(), IngestErrorKind> {
                     data.len()
                 )));
             }
+            chunks.push((p, end));
         }
         p = end;
     }
-    Ok(())
+    Ok(chunks)
 }
