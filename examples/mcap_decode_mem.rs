@@ -5,6 +5,7 @@
 //! cargo run --release --example mcap_decode_mem -- write /tmp/hour.mcap
 //! /usr/bin/time -v target/release/examples/mcap_decode_mem read /tmp/hour.mcap
 //! ```
+//! (`write-dense` writes the scan benchmark's hour instead: the ego and 8 others around it.)
 //! `read` prints the frame's size, the file's size and the decode time; `time -v` gives the peak
 //! resident set size to compare against (2 x frame + file).
 
@@ -20,13 +21,34 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let (mode, path) = match args.as_slice() {
         [_, m, p] => (m.as_str(), Path::new(p)),
-        _ => anyhow::bail!("usage: mcap_decode_mem write|read|stream FILE.mcap"),
+        _ => anyhow::bail!("usage: mcap_decode_mem write|write-dense|read|stream FILE.mcap"),
     };
     match mode {
         "write" => {
             let frame = synthetic_frame(3600.0, 20.0, 8, 42)?;
             mcap::write(&frame, path, &WriteOptions::default())?;
             println!("wrote {} rows to {}", frame.len(), path.display());
+        }
+        "write-dense" => {
+            // The scan benchmark's hour: the ego and 8 others keeping pace around it.
+            use mlcp_audit::scan::scripted::{frame, Script};
+            let offsets = [
+                (-25.0, 0.0),
+                (35.0, 0.0),
+                (-20.0, 3.5),
+                (0.0, 3.5),
+                (25.0, 3.5),
+                (-15.0, -3.5),
+                (5.0, -3.5),
+                (45.0, -3.5),
+            ];
+            let mut scripts = vec![Script::new(0, 0.0, 0.0, 30.0)];
+            for (i, &(dx, y)) in offsets.iter().enumerate() {
+                scripts.push(Script::new(i as u64 + 1, dx, y, 30.0));
+            }
+            let f = frame(&scripts, 0.05, 3600.0 - 0.05);
+            mcap::write(&f, path, &WriteOptions::default())?;
+            println!("wrote {} rows to {}", f.len(), path.display());
         }
         "read" => {
             let start = Instant::now();
@@ -62,7 +84,7 @@ fn main() -> anyhow::Result<()> {
                 start.elapsed().as_secs_f64()
             );
         }
-        _ => anyhow::bail!("mode must be write, read or stream"),
+        _ => anyhow::bail!("mode must be write, write-dense, read or stream"),
     }
     Ok(())
 }

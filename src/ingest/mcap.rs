@@ -499,7 +499,7 @@ impl<'o> State<'o> {
         // ROS messages are SI by REP 103, so the builder's unit heuristics (km/h detection) are
         // off.
         let clock = std::time::Instant::now();
-        let columns = part::merge(&self.parts, ego, t0)
+        let columns = part::merge(&mut self.parts, ego, t0)
             .ok_or_else(|| err(mcap_err("internal error: inconsistent row counts")))?;
         self.parts = Vec::new();
         let merged = clock.elapsed();

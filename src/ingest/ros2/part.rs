@@ -302,11 +302,11 @@ pub struct EgoIdentity {
 }
 
 /// Where one actor's rows go: its id and role, and the runs' rows (in file order).
-struct Segment<'p> {
+struct Segment {
     id: u64,
     role: Role,
-    ego: Vec<&'p [EgoRow]>,
-    objs: Vec<&'p [ObjRow]>,
+    ego: Vec<Vec<EgoRow>>,
+    objs: Vec<Vec<ObjRow>>,
     len: usize,
 }
 
@@ -320,9 +320,9 @@ struct Out<'c> {
 
 /// Merges the runs (in file order) into frame columns sorted by (actor id, file order), the
 /// ego first among equal ids as the sequential reader had it; `t` counts from `t0` (ns). Actors
-/// are copied in parallel, each into its own slice of the columns. `None` only if the runs'
-/// row counts are inconsistent (an internal error).
-pub fn merge(parts: &[Part], ego: EgoIdentity, t0: i64) -> Option<Columns> {
+/// are copied in parallel, each into its own slice of the columns, and the runs' rows are freed
+/// as they are copied. `None` only if the runs' row counts are inconsistent (an internal error).
+pub fn merge(parts: &mut [Part], ego: EgoIdentity, t0: i64) -> Option<Columns> {
     use rayon::prelude::*;
     let mut ids: Vec<u32> = parts
         .iter()
@@ -333,7 +333,7 @@ pub fn merge(parts: &[Part], ego: EgoIdentity, t0: i64) -> Option<Columns> {
     let mut order: Vec<(u64, bool)> = ids.iter().map(|&i| (u64::from(i), true)).collect();
     order.push((ego.id, false));
     order.sort_unstable();
-    let segments: Vec<Segment<'_>> = order
+    let segments: Vec<Segment> = order
         .into_iter()
         .map(|(id, is_obj)| {
             let mut s = Segment {
@@ -343,13 +343,13 @@ pub fn merge(parts: &[Part], ego: EgoIdentity, t0: i64) -> Option<Columns> {
                 objs: Vec::new(),
                 len: 0,
             };
-            for p in parts {
+            for p in parts.iter_mut() {
                 if !is_obj {
                     s.len += p.ego.len();
-                    s.ego.push(&p.ego);
+                    s.ego.push(std::mem::take(&mut p.ego));
                 } else if let Some(&k) = p.index.get(&(id as u32)) {
                     s.len += p.actors[k].1.len();
-                    s.objs.push(&p.actors[k].1);
+                    s.objs.push(std::mem::take(&mut p.actors[k].1));
                 }
             }
             s
@@ -379,7 +379,7 @@ pub fn merge(parts: &[Part], ego: EgoIdentity, t0: i64) -> Option<Columns> {
         }
         let secs = |ns: i64| ns.wrapping_sub(t0) as f64 / 1e9;
         segments
-            .par_iter()
+            .into_par_iter()
             .zip(outs.into_par_iter())
             .for_each(|(s, o)| fill(s, o, ego, &secs));
     }
@@ -420,11 +420,11 @@ fn split(o: Out<'_>, k: usize) -> Option<(Out<'_>, Out<'_>)> {
 }
 
 /// Copies one actor's rows, column by column per run (each run's rows stay in cache).
-fn fill(s: &Segment<'_>, o: Out<'_>, ego: EgoIdentity, secs: &dyn Fn(i64) -> f64) {
+fn fill(s: Segment, o: Out<'_>, ego: EgoIdentity, secs: &dyn Fn(i64) -> f64) {
     o.id.fill(s.id);
     o.role.fill(s.role);
     let mut at = 0;
-    for rows in &s.ego {
+    for rows in s.ego {
         let end = at + rows.len();
         for (d, r) in o.t[at..end].iter_mut().zip(rows.iter()) {
             *d = secs(r.ns);
@@ -441,7 +441,7 @@ fn fill(s: &Segment<'_>, o: Out<'_>, ego: EgoIdentity, secs: &dyn Fn(i64) -> f64
         o.f[8][at..end].fill(ego.width);
         at = end;
     }
-    for rows in &s.objs {
+    for rows in s.objs {
         let end = at + rows.len();
         for (d, r) in o.t[at..end].iter_mut().zip(rows.iter()) {
             *d = secs(r.ns);
