@@ -22,16 +22,14 @@
 //! non-zero, else the MCAP log time; `t` counts from the first sample,
 //! [`LogMeta::start_time_ns`] keeps it absolute. The ego's acceleration is not in Odometry: the frame builder derives it.
 
-use super::ros2::chunks::{
-    unknown_channel, ChunkErr, Worker, OP_CHANNEL, OP_CHUNK, OP_MESSAGE, OP_METADATA, OP_SCHEMA,
-};
+use super::ros2::chunks::{unknown_channel, ChunkErr, Worker};
 use super::ros2::map::{ObjectsDecoder, OdomDecoder};
 use super::ros2::part::{self, Decoders, EgoIdentity, MsgError, Part, Totals};
 use super::ros2::{msgdefs, schema};
 use super::{IngestError, IngestErrorKind, Log, LogFormat, LogMeta, ReadOptions, TopicInfo};
 use crate::frame::{schema as cols, FrameBuilder, TrajectoryFrame};
 use mcap::records::Record;
-use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use mcap::sans_io::{LinearReadEvent, LinearReader};
 use polars::prelude::*;
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
@@ -78,7 +76,8 @@ pub fn read_bytes(path: &Path, data: &[u8], opts: &ReadOptions) -> Result<Log, I
         .finish(path)
 }
 
-use super::ros2::container::{explain, mcap_err, precheck_chunks};
+use super::ros2::chunks::top_level_pass;
+use super::ros2::container::{explain, mcap_err, precheck_chunks, reader_options};
 pub use super::ros2::container::{MAX_CHUNK_FLOOR, MAX_CHUNK_RATIO};
 
 /// Which role a channel plays.
@@ -159,17 +158,9 @@ impl<'o> State<'o> {
         Ok(st)
     }
 
-    fn reader_options(data: &[u8]) -> LinearReaderOptions {
-        LinearReaderOptions::default()
-            .with_validate_chunk_crcs(true)
-            .with_validate_data_section_crc(true)
-            .with_validate_summary_section_crc(true)
-            .with_record_length_limit(data.len())
-    }
-
     /// The sequential pass: every record in file order, chunks decompressed as they come.
     fn run(&mut self, data: &[u8]) -> Result<(), IngestErrorKind> {
-        let mut reader = LinearReader::new_with_options(Self::reader_options(data));
+        let mut reader = LinearReader::new_with_options(reader_options(data));
         self.parts = vec![Part::default()];
         let mut fed = 0usize;
         while let Some(ev) = reader.next_event() {
@@ -605,49 +596,6 @@ impl<'o> State<'o> {
         }
         Ok(EgoIdentity { id, length, width })
     }
-}
-
-/// What the top-level pass of [`State::run_chunked`] found: the chunk records' (start, end)
-/// and the other top-level records that matter (schemas, channels, metadata).
-struct TopLevel {
-    chunks: Vec<(usize, usize)>,
-    records: Vec<Record<'static>>,
-}
-
-/// One pass of the linear reader over the top-level records, chunks not opened: CRCs of the
-/// data and summary sections and record lengths are checked. `None` when a message lies
-/// outside the chunks.
-fn top_level_pass(data: &[u8]) -> Result<Option<TopLevel>, IngestErrorKind> {
-    let mut reader =
-        LinearReader::new_with_options(State::reader_options(data).with_emit_chunks(true));
-    let mut top = TopLevel {
-        chunks: Vec::new(),
-        records: Vec::new(),
-    };
-    let mut fed = 0usize;
-    while let Some(ev) = reader.next_event() {
-        match ev.map_err(|e| explain(&e, fed, data.len()))? {
-            LinearReadEvent::ReadRequest(n) => {
-                let n = n.min(data.len() - fed);
-                reader.insert(n).copy_from_slice(&data[fed..fed + n]);
-                reader.notify_read(n);
-                fed += n;
-            }
-            LinearReadEvent::Record { data: body, opcode } => match opcode {
-                OP_MESSAGE => return Ok(None),
-                // The reader asks for exactly the bytes it needs, so a chunk record ends where
-                // the feeding stopped.
-                OP_CHUNK => top.chunks.push((fed.saturating_sub(body.len() + 9), fed)),
-                OP_SCHEMA | OP_CHANNEL | OP_METADATA => {
-                    let rec = mcap::parse_record(opcode, body)
-                        .map_err(|e| explain(&e, fed, data.len()))?;
-                    top.records.push(rec.into_owned());
-                }
-                _ => {}
-            },
-        }
-    }
-    Ok(Some(top))
 }
 
 /// Adds `dt` to every `t` (when a later message carried an earlier stamp than the first one).

@@ -4,7 +4,7 @@
 //! buffers are allocated once per thread; an empty private record fed after each chunk marks
 //! where the chunk ended.
 
-use super::container::{explain, mcap_err};
+use super::container::{explain, mcap_err, reader_options};
 use super::part::{Decoders, MsgError, Part};
 use crate::ingest::IngestErrorKind;
 use mcap::records::Record;
@@ -130,6 +130,48 @@ impl Worker {
         self.hint = part.largest_actor();
         Ok(part)
     }
+}
+
+/// What the top-level pass of the parallel read found: the chunk records' (start, end)
+/// and the other top-level records that matter (schemas, channels, metadata).
+pub struct TopLevel {
+    pub chunks: Vec<(usize, usize)>,
+    pub records: Vec<Record<'static>>,
+}
+
+/// One pass of the linear reader over the top-level records, chunks not opened: CRCs of the
+/// data and summary sections and record lengths are checked. `None` when a message lies
+/// outside the chunks.
+pub fn top_level_pass(data: &[u8]) -> Result<Option<TopLevel>, IngestErrorKind> {
+    let mut reader = LinearReader::new_with_options(reader_options(data).with_emit_chunks(true));
+    let mut top = TopLevel {
+        chunks: Vec::new(),
+        records: Vec::new(),
+    };
+    let mut fed = 0usize;
+    while let Some(ev) = reader.next_event() {
+        match ev.map_err(|e| explain(&e, fed, data.len()))? {
+            LinearReadEvent::ReadRequest(n) => {
+                let n = n.min(data.len() - fed);
+                reader.insert(n).copy_from_slice(&data[fed..fed + n]);
+                reader.notify_read(n);
+                fed += n;
+            }
+            LinearReadEvent::Record { data: body, opcode } => match opcode {
+                OP_MESSAGE => return Ok(None),
+                // The reader asks for exactly the bytes it needs, so a chunk record ends where
+                // the feeding stopped.
+                OP_CHUNK => top.chunks.push((fed.saturating_sub(body.len() + 9), fed)),
+                OP_SCHEMA | OP_CHANNEL | OP_METADATA => {
+                    let rec = mcap::parse_record(opcode, body)
+                        .map_err(|e| explain(&e, fed, data.len()))?;
+                    top.records.push(rec.into_owned());
+                }
+                _ => {}
+            },
+        }
+    }
+    Ok(Some(top))
 }
 
 #[cfg(test)]

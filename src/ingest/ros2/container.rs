@@ -3,6 +3,7 @@
 //! translation of the crate's errors into messages that say what is wrong with the file.
 
 use crate::ingest::IngestErrorKind;
+use mcap::sans_io::LinearReaderOptions;
 use mcap::McapError;
 
 pub fn mcap_err(what: impl Into<String>) -> IngestErrorKind {
@@ -88,4 +89,14 @@ pub fn precheck_chunks(data: &[u8]) -> Result<Vec<(usize, usize)>, IngestErrorKi
         p = end;
     }
     Ok(chunks)
+}
+
+/// Options of the validating linear reader: chunk, data and summary CRCs checked, no record
+/// longer than the file.
+pub fn reader_options(data: &[u8]) -> LinearReaderOptions {
+    LinearReaderOptions::default()
+        .with_validate_chunk_crcs(true)
+        .with_validate_data_section_crc(true)
+        .with_validate_summary_section_crc(true)
+        .with_record_length_limit(data.len())
 }
