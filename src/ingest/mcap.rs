@@ -1,13 +1,19 @@
 //! ROS 2 bags in MCAP (rosbag2 storage `mcap`, profile `ros2`) read into the canonical frame, and
 //! written from it ([`write`], in [`super::ros2::bag_writer`]).
 //!
-//! Reading memory-maps the file and walks it once with the `mcap` crate's sans-I/O linear reader
-//! (chunks decompressed as they come, zstd and lz4, chunk/data/summary CRCs checked, no record
-//! longer than the file accepted). Topics are picked by schema name:
+//! Reading memory-maps the file. When the summary lists the channels and every message is in a
+//! chunk (as rosbag2 and our writer store bags), one pass of the `mcap` crate's sans-I/O linear
+//! reader over the top-level records checks the data and summary CRCs and record lengths and
+//! finds the chunks, which are then decompressed (zstd, lz4) and decoded in parallel on the rayon
+//! pool, each into its own run of samples ([`super::ros2::chunks`], [`super::ros2::part`]); the
+//! runs are merged in file order, so the result is the same as one sequential pass. Otherwise
+//! (no summary, messages outside chunks) the file is read in one sequential pass, chunks
+//! decompressed as they come. Either way chunk CRCs are checked and no record longer than the
+//! file is accepted. Topics are picked by schema name:
 //! `nav_msgs/msg/Odometry` is the ego, `derived_object_msgs/msg/ObjectArray` the others
 //! ([`ReadOptions::ego_topic`] / [`ReadOptions::objects_topic`] override). Each picked topic's
 //! schema text is parsed and compiled, and its messages are decoded by a field-extraction
-//! [`Plan`](super::ros2::plan::Plan) straight into the frame builder.
+//! [`Plan`](super::ros2::plan::Plan); the merged columns go to the frame builder whole.
 //!
 //! Conventions: the ego is actor [`DEFAULT_EGO_ID`] (0) of [`DEFAULT_EGO_LENGTH`] x
 //! [`DEFAULT_EGO_WIDTH`] m unless the bag's `mlcp_audit.ego` metadata record says otherwise (our
@@ -16,13 +22,16 @@
 //! non-zero, else the MCAP log time; `t` counts from the first sample,
 //! [`LogMeta::start_time_ns`] keeps it absolute. The ego's acceleration is not in Odometry: the frame builder derives it.
 
-use super::ros2::map::{self, ObjectSample, ObjectsDecoder, OdomDecoder};
+use super::ros2::chunks::{unknown_channel, ChunkErr, Worker};
+use super::ros2::map::{ObjectsDecoder, OdomDecoder};
+use super::ros2::part::{self, Decoders, EgoIdentity, MsgError, Part, Totals};
 use super::ros2::{msgdefs, schema};
 use super::{IngestError, IngestErrorKind, Log, LogFormat, LogMeta, ReadOptions, TopicInfo};
-use crate::frame::{schema as cols, FrameBuilder, RawSample, Role, TrajectoryFrame};
+use crate::frame::{schema as cols, FrameBuilder, TrajectoryFrame};
 use mcap::records::Record;
-use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use mcap::sans_io::{LinearReadEvent, LinearReader};
 use polars::prelude::*;
+use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
@@ -41,23 +50,34 @@ pub const META_EGO_ID: &str = "actor_id";
 pub const META_EGO_LENGTH: &str = "length";
 pub const META_EGO_WIDTH: &str = "width";
 
-/// Reads a ROS 2 MCAP bag into the canonical frame.
+/// Reads a ROS 2 MCAP bag into the canonical frame. The file is unmapped before the frame is
+/// assembled, so its pages and the frame's columns are not resident at the same time.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Log, IngestError> {
     let file = std::fs::File::open(path).map_err(|e| IngestError::new(path, e))?;
     // SAFETY: the map is read-only and only lives during this call; a file truncated by another
     // process while mapped can fault (SIGBUS), the usual caveat of memory-mapped readers.
     let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| IngestError::new(path, e))?;
-    read_bytes(path, &map, opts)
+    let st = State::decode(&map, opts).map_err(|k| IngestError::new(path, k))?;
+    drop(map);
+    st.finish(path)
+}
+
+/// How many runs a bag decodes into: one per chunk on the parallel path, 1 when read
+/// sequentially (for tests of the two paths).
+#[cfg(test)]
+pub(crate) fn runs_of(data: &[u8], opts: &ReadOptions) -> Result<usize, IngestErrorKind> {
+    State::decode(data, opts).map(|s| s.parts.len())
 }
 
 /// Reads a bag already in memory (`path` only names it in errors and metadata).
 pub fn read_bytes(path: &Path, data: &[u8], opts: &ReadOptions) -> Result<Log, IngestError> {
-    let mut st = State::new(opts);
-    st.run(data).map_err(|k| IngestError::new(path, k))?;
-    st.finish(path)
+    State::decode(data, opts)
+        .map_err(|k| IngestError::new(path, k))?
+        .finish(path)
 }
 
-use super::ros2::container::{explain, mcap_err, precheck_chunks};
+use super::ros2::chunks::top_level_pass;
+use super::ros2::container::{explain, mcap_err, precheck_chunks, reader_options};
 pub use super::ros2::container::{MAX_CHUNK_FLOOR, MAX_CHUNK_RATIO};
 
 /// Which role a channel plays.
@@ -76,63 +96,14 @@ struct Channel {
     count: u64,
 }
 
-struct EgoRow {
-    t_ns: i64,
-    s: map::OdomSample,
-}
-
 struct State<'o> {
     opts: &'o ReadOptions,
     schemas: HashMap<u16, (String, String, Vec<u8>)>,
     channels: BTreeMap<u16, Channel>,
-    odom: Option<(u16, OdomDecoder)>,
-    objs: Option<(u16, ObjectsDecoder)>,
-    ego: Vec<EgoRow>,
-    sink: Sink,
+    dec: Decoders,
+    /// Decoded runs of messages in file order: one per chunk, or one for a streamed file.
+    parts: Vec<Part>,
     meta: BTreeMap<String, String>,
-    /// Message counts per channel from the summary's statistics (a capacity hint only).
-    expected: BTreeMap<u16, u64>,
-}
-
-/// One object's samples as decoded: t, x, y, yaw, vx, vy, ax, ay (NaN: absent), length, width.
-type Row = [f64; 10];
-
-/// Hashes actor ids (u32) with one multiplication.
-#[derive(Default)]
-struct IdHasher(u64);
-
-impl std::hash::Hasher for IdHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.0 = u64::from(i).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    }
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-/// Where decoded samples go (split from [`State`] so a decoder can borrow it while running).
-/// Objects are kept per actor, so the frame builder receives them already in (actor, t) order.
-struct Sink {
-    actors: Vec<(u32, Vec<Row>)>,
-    index: HashMap<u32, usize, std::hash::BuildHasherDefault<IdHasher>>,
-    n_rows: usize,
-    /// Object arrays still to come (from the summary; 0 when unknown): capacity for new actors.
-    arrays_left: usize,
-    /// Rows reserved for actors so far, and the most objects seen in one array.
-    reserved: usize,
-    max_per_array: usize,
-    t0: Option<i64>,
-    min_ns: i64,
-    max_obj_id: Option<u64>,
-    /// An object uses [`DEFAULT_EGO_ID`].
-    default_id_taken: bool,
-    bad_shapes: u64,
-    classes: Box<[u64; 256]>,
 }
 
 impl<'o> State<'o> {
@@ -141,29 +112,15 @@ impl<'o> State<'o> {
             opts,
             schemas: HashMap::new(),
             channels: BTreeMap::new(),
-            odom: None,
-            objs: None,
-            ego: Vec::new(),
-            sink: Sink {
-                actors: Vec::new(),
-                index: HashMap::default(),
-                n_rows: 0,
-                arrays_left: 0,
-                reserved: 0,
-                max_per_array: 0,
-                t0: None,
-                min_ns: i64::MAX,
-                max_obj_id: None,
-                default_id_taken: false,
-                bad_shapes: 0,
-                classes: Box::new([0; 256]),
-            },
+            dec: Decoders::default(),
+            parts: Vec::new(),
             meta: BTreeMap::new(),
-            expected: BTreeMap::new(),
         }
     }
 
-    fn run(&mut self, data: &[u8]) -> Result<(), IngestErrorKind> {
+    /// Checks the container, then decodes every message: chunk by chunk in parallel when the
+    /// summary lists the channels and every message is in a chunk, else in one sequential pass.
+    fn decode(data: &[u8], opts: &'o ReadOptions) -> Result<Self, IngestErrorKind> {
         if !data.starts_with(mcap::MAGIC) {
             return Err(mcap_err("wrong magic bytes: not an MCAP file"));
         }
@@ -173,15 +130,38 @@ impl<'o> State<'o> {
                 data.len()
             )));
         }
-        precheck_chunks(data)?;
-        self.check_candidates(data)?;
-        let mut reader = LinearReader::new_with_options(
-            LinearReaderOptions::default()
-                .with_validate_chunk_crcs(true)
-                .with_validate_data_section_crc(true)
-                .with_validate_summary_section_crc(true)
-                .with_record_length_limit(data.len()),
+        let clock = std::time::Instant::now();
+        let chunks = precheck_chunks(data)?;
+        // A damaged summary is left to the linear passes, which report it.
+        let summary = mcap::Summary::read(data).ok().flatten();
+        let mut st = State::new(opts);
+        if let Some(s) = &summary {
+            st.check_candidates(s)?;
+            if !s.channels.is_empty()
+                && !s.chunk_indexes.is_empty()
+                && st.run_chunked(data, s, &chunks)?
+            {
+                log::debug!(
+                    "mcap: {} chunks decoded in parallel in {:.1} ms",
+                    st.parts.len(),
+                    clock.elapsed().as_secs_f64() * 1e3
+                );
+                return Ok(st);
+            }
+            st = State::new(opts);
+        }
+        st.run(data)?;
+        log::debug!(
+            "mcap: decoded sequentially in {:.1} ms",
+            clock.elapsed().as_secs_f64() * 1e3
         );
+        Ok(st)
+    }
+
+    /// The sequential pass: every record in file order, chunks decompressed as they come.
+    fn run(&mut self, data: &[u8]) -> Result<(), IngestErrorKind> {
+        let mut reader = LinearReader::new_with_options(reader_options(data));
+        self.parts = vec![Part::default()];
         let mut fed = 0usize;
         while let Some(ev) = reader.next_event() {
             match ev.map_err(|e| explain(&e, fed, data.len()))? {
@@ -201,15 +181,89 @@ impl<'o> State<'o> {
         Ok(())
     }
 
-    /// With a summary, every channel is known up front: several candidates for a role without
-    /// an override are reported all at once. (A damaged summary is left to the linear pass.)
-    fn check_candidates(&mut self, data: &[u8]) -> Result<(), IngestErrorKind> {
-        let Ok(Some(summary)) = mcap::Summary::read(data) else {
-            return Ok(());
-        };
-        if let Some(stats) = &summary.stats {
-            self.expected = stats.channel_message_counts.clone();
+    /// The parallel pass. Channels come from the summary; the chunks found by the container
+    /// precheck are decompressed and decoded on the rayon pool, each into its own [`Part`],
+    /// while one pass of the linear reader over the top-level records (chunks not opened) checks
+    /// the data and summary CRCs and record lengths and confirms the chunk list. Returns `false`
+    /// (nothing kept) when the file needs the sequential pass instead: a message outside any
+    /// chunk, a channel or schema the summary lacks, or chunk lists that disagree.
+    fn run_chunked(
+        &mut self,
+        data: &[u8],
+        summary: &mcap::Summary,
+        chunks: &[(usize, usize)],
+    ) -> Result<bool, IngestErrorKind> {
+        let mut schemas: Vec<_> = summary.schemas.values().collect();
+        schemas.sort_by_key(|s| s.id);
+        for s in schemas {
+            self.schemas
+                .entry(s.id)
+                .or_insert_with(|| (s.name.clone(), s.encoding.clone(), s.data.to_vec()));
         }
+        let mut channels: Vec<_> = summary.channels.values().collect();
+        channels.sort_by_key(|c| c.id);
+        for c in channels {
+            self.add_channel(mcap::records::Channel {
+                id: c.id,
+                schema_id: c.schema.as_ref().map_or(0, |s| s.id),
+                topic: c.topic.clone(),
+                message_encoding: c.message_encoding.clone(),
+                metadata: c.metadata.clone(),
+            })?;
+        }
+        let known: Vec<u16> = self.channels.keys().copied().collect();
+        let dec = &self.dec;
+        let (top, results) = rayon::join(
+            || top_level_pass(data),
+            || {
+                chunks
+                    .par_iter()
+                    .map_init(
+                        || Worker::new(dec.clone(), data.len()),
+                        |w, &(start, end)| w.chunk(&data[start..end], start, &known),
+                    )
+                    .collect::<Vec<Result<Part, ChunkErr>>>()
+            },
+        );
+        // Chunk errors first: the sequential pass meets them before the data section's CRC.
+        let mut parts = Vec::with_capacity(results.len());
+        for r in results {
+            match r {
+                Ok(p) => parts.push(p),
+                Err(ChunkErr::Fallback) => return Ok(false),
+                Err(ChunkErr::Kind(k)) => return Err(k),
+                Err(ChunkErr::Msg(e)) => {
+                    let before: u64 = parts.iter().map(|p: &Part| p.count_of(e.channel)).sum();
+                    return Err(self.msg_error(MsgError {
+                        index: before + e.index,
+                        ..e
+                    }));
+                }
+            }
+        }
+        let Some(top) = top? else {
+            return Ok(false);
+        };
+        if top.chunks != chunks {
+            return Ok(false);
+        }
+        for rec in top.records {
+            match rec {
+                Record::Channel(c) if !self.channels.contains_key(&c.id) => return Ok(false),
+                Record::Schema { header, .. } if !self.schemas.contains_key(&header.id) => {
+                    return Ok(false)
+                }
+                Record::Metadata(m) if m.name == METADATA_NAME => self.meta = m.metadata,
+                _ => {}
+            }
+        }
+        self.parts = parts;
+        Ok(true)
+    }
+
+    /// With a summary, every channel is known up front: several candidates for a role without
+    /// an override are reported all at once.
+    fn check_candidates(&self, summary: &mcap::Summary) -> Result<(), IngestErrorKind> {
         for (over, ty, flag) in [
             (&self.opts.ego_topic, msgdefs::ODOMETRY, "--ego-topic"),
             (
@@ -314,9 +368,9 @@ impl<'o> State<'o> {
                 IngestErrorKind::Schema(format!("topic {} ({ty}): {e}", c.topic))
             };
             if role == Role2::Ego {
-                self.odom = Some((c.id, OdomDecoder::new(&layout).map_err(serr)?));
+                self.dec.odom = Some((c.id, OdomDecoder::new(&layout).map_err(serr)?));
             } else {
-                self.objs = Some((c.id, ObjectsDecoder::new(&layout).map_err(serr)?));
+                self.dec.objs = Some((c.id, ObjectsDecoder::new(&layout).map_err(serr)?));
             }
         }
         self.channels.insert(
@@ -348,55 +402,41 @@ impl<'o> State<'o> {
         schema::compile_text(name, text).map_err(|x| e(x.to_string()))
     }
 
+    /// One message of the sequential pass.
     fn message(
         &mut self,
         h: &mcap::records::MessageHeader,
         data: &[u8],
     ) -> Result<(), IngestErrorKind> {
-        let Some(ch) = self.channels.get_mut(&h.channel_id) else {
-            return Err(mcap_err(format!(
-                "message {} refers to channel {}, which is not defined before it",
-                h.sequence, h.channel_id
-            )));
-        };
-        ch.count += 1;
-        let (role, index) = (ch.role, ch.count - 1);
-        let cdr_err = |topic: &str, e: super::ros2::cdr::CdrError| {
-            IngestErrorKind::Cdr(format!(
-                "topic {topic}, message #{index} (log time {} ns): {e}",
-                h.log_time
-            ))
-        };
-        match role {
-            Role2::Skip => {}
-            Role2::Ego => {
-                let Some((_, dec)) = self.odom.as_mut() else {
-                    return Ok(());
-                };
-                let s = dec
-                    .decode(data)
-                    .map_err(|e| cdr_err(&self.channels[&h.channel_id].topic, e))?;
-                let (t_ns, _) = self.sink.time(s.stamp_ns, h.log_time);
-                self.ego.push(EgoRow { t_ns, s });
-            }
-            Role2::Objects => {
-                let Some((_, dec)) = self.objs.as_mut() else {
-                    return Ok(());
-                };
-                let sink = &mut self.sink;
-                let total = self.expected.get(&h.channel_id).copied().unwrap_or(0);
-                sink.arrays_left = total.saturating_sub(index) as usize;
-                let log_time = h.log_time;
-                let before = sink.n_rows;
-                dec.decode(data, &mut |t, o| sink.push_object(t, log_time, o))
-                    .map_err(|e| cdr_err(&self.channels[&h.channel_id].topic, e))?;
-                sink.max_per_array = sink.max_per_array.max(sink.n_rows - before);
-            }
+        if !self.channels.contains_key(&h.channel_id) {
+            return Err(unknown_channel(h.sequence, h.channel_id));
         }
-        Ok(())
+        let part = self.parts.last_mut().ok_or_else(|| mcap_err("no part"))?;
+        part.message(&mut self.dec, h.channel_id, h.log_time, data)
+            .map_err(|e| self.msg_error(e))
     }
+
+    /// A message that does not decode, named by topic and its number on it.
+    fn msg_error(&self, e: MsgError) -> IngestErrorKind {
+        let topic = self
+            .channels
+            .get(&e.channel)
+            .map_or("?", |c| c.topic.as_str());
+        IngestErrorKind::Cdr(format!(
+            "topic {topic}, message #{} (log time {} ns): {}",
+            e.index, e.log_time, e.err
+        ))
+    }
+
     fn finish(mut self, path: &Path) -> Result<Log, IngestError> {
         let err = |k: IngestErrorKind| IngestError::new(path, k);
+        for p in &self.parts {
+            for &(id, n) in &p.counts {
+                if let Some(c) = self.channels.get_mut(&id) {
+                    c.count += n;
+                }
+            }
+        }
         let topics: Vec<TopicInfo> = self
             .channels
             .values()
@@ -437,20 +477,34 @@ impl<'o> State<'o> {
                 }
             ))));
         };
-        if self.ego.is_empty() {
+        let totals = Totals::of(&self.parts);
+        if totals.n_ego == 0 {
             return Err(err(mcap_err(format!(
                 "the ego topic {} has no messages",
                 ego_ch.topic
             ))));
         }
-        let mut warnings = self.skipped_warnings();
-        let (ego_id, length, width) = self.ego_identity(&mut warnings).map_err(err)?;
-        let t0 = self.sink.t0.unwrap_or(0);
-        let builder = self.build(ego_id, length, width, t0);
+        let mut warnings = self.skipped_warnings(&totals);
+        let ego = self.ego_identity(&totals, &mut warnings).map_err(err)?;
+        let t0 = totals.t0.unwrap_or(0);
+        // ROS messages are SI by REP 103, so the builder's unit heuristics (km/h detection) are
+        // off.
+        let clock = std::time::Instant::now();
+        let columns = part::merge(&mut self.parts, ego, t0)
+            .ok_or_else(|| err(mcap_err("internal error: inconsistent row counts")))?;
+        self.parts = Vec::new();
+        let merged = clock.elapsed();
+        let builder = FrameBuilder::from_columns(columns).trusted();
         let (frame, w) = builder.finish().map_err(|e| err(e.into()))?;
+        log::debug!(
+            "mcap: merged {} rows in {:.1} ms, frame built and validated in {:.1} ms",
+            frame.len(),
+            merged.as_secs_f64() * 1e3,
+            (clock.elapsed() - merged).as_secs_f64() * 1e3
+        );
         warnings.extend(w);
-        let frame = if self.sink.min_ns < t0 {
-            shift_time(frame, (t0 - self.sink.min_ns) as f64 / 1e9).map_err(err)?
+        let frame = if totals.min_ns < t0 {
+            shift_time(frame, (t0 - totals.min_ns) as f64 / 1e9).map_err(err)?
         } else {
             frame
         };
@@ -459,74 +513,14 @@ impl<'o> State<'o> {
             meta: LogMeta {
                 path: path.to_path_buf(),
                 format: LogFormat::Mcap,
-                start_time_ns: Some(self.sink.min_ns.min(t0)),
+                start_time_ns: Some(totals.min_ns.min(t0)),
                 topics,
                 warnings,
             },
         })
     }
 
-    /// Feeds every actor, in id order, to a frame builder. ROS messages are SI by REP 103, so
-    /// the builder's unit heuristics (km/h detection) are off. Each actor's buffer is freed once
-    /// it has been copied, so memory peaks near one frame's worth.
-    fn build(&mut self, ego_id: u64, length: f64, width: f64, t0: i64) -> FrameBuilder {
-        let mut builder = FrameBuilder::with_capacity(self.sink.n_rows + self.ego.len()).trusted();
-        let mut order: Vec<(u64, Option<usize>)> = self
-            .sink
-            .actors
-            .iter()
-            .enumerate()
-            .map(|(k, (id, _))| (u64::from(*id), Some(k)))
-            .collect();
-        order.push((ego_id, None));
-        order.sort_unstable();
-        for (id, k) in order {
-            match k {
-                Some(k) => {
-                    let rows = std::mem::take(&mut self.sink.actors[k].1);
-                    for r in &rows {
-                        let opt = |v: f64| Some(v).filter(|v| !v.is_nan());
-                        builder.push(RawSample {
-                            t: r[0],
-                            actor_id: id,
-                            role: Role::Other,
-                            x: r[1],
-                            y: r[2],
-                            yaw: Some(r[3]),
-                            vx: r[4],
-                            vy: r[5],
-                            ax: opt(r[6]),
-                            ay: opt(r[7]),
-                            length: r[8],
-                            width: r[9],
-                        });
-                    }
-                }
-                None => {
-                    for r in std::mem::take(&mut self.ego) {
-                        let s = r.s;
-                        builder.push(RawSample {
-                            t: r.t_ns.wrapping_sub(t0) as f64 / 1e9,
-                            actor_id: id,
-                            role: Role::Ego,
-                            x: s.x,
-                            y: s.y,
-                            yaw: Some(s.yaw),
-                            vx: s.vx,
-                            vy: s.vy,
-                            ax: None,
-                            ay: None,
-                            length,
-                            width,
-                        });
-                    }
-                }
-            }
-        }
-        builder
-    }
-
-    fn skipped_warnings(&self) -> Vec<String> {
+    fn skipped_warnings(&self, totals: &Totals) -> Vec<String> {
         let mut w: Vec<String> = self
             .channels
             .values()
@@ -541,18 +535,13 @@ impl<'o> State<'o> {
                 )
             })
             .collect();
-        if self.sink.bad_shapes > 0 {
+        if totals.bad_shapes > 0 {
             w.push(format!(
                 "{} object sample(s) had no usable BOX/SPHERE/CYLINDER/CONE dimensions; used {DEFAULT_EGO_LENGTH} x {DEFAULT_EGO_WIDTH} m",
-                self.sink.bad_shapes
+                totals.bad_shapes
             ));
         }
-        let classes = self
-            .sink
-            .classes
-            .iter()
-            .enumerate()
-            .filter(|(_, n)| **n > 0);
+        let classes = totals.classes.iter().enumerate().filter(|(_, n)| **n > 0);
         let non_vehicle: u64 = classes
             .clone()
             .filter(|(c, _)| !matches!(*c, 6..=9))
@@ -568,7 +557,11 @@ impl<'o> State<'o> {
         w
     }
 
-    fn ego_identity(&self, warnings: &mut Vec<String>) -> Result<(u64, f64, f64), IngestErrorKind> {
+    fn ego_identity(
+        &self,
+        totals: &Totals,
+        warnings: &mut Vec<String>,
+    ) -> Result<EgoIdentity, IngestErrorKind> {
         let num = |k: &str| -> Result<Option<f64>, IngestErrorKind> {
             match self.meta.get(k) {
                 None => Ok(None),
@@ -594,79 +587,14 @@ impl<'o> State<'o> {
                 "the ego is actor {id} with the default size {DEFAULT_EGO_LENGTH} x {DEFAULT_EGO_WIDTH} m (Odometry carries no dimensions)"
             ));
         }
-        if !self.meta.contains_key(META_EGO_ID) && self.sink.default_id_taken {
-            let new = self.sink.max_obj_id.unwrap_or(0) + 1;
+        if !self.meta.contains_key(META_EGO_ID) && totals.default_id_taken {
+            let new = totals.max_obj_id.unwrap_or(0) + 1;
             warnings.push(format!(
                 "an object uses id {id}; the ego is actor {new} instead"
             ));
             id = new;
         }
-        Ok((id, length, width))
-    }
-}
-
-impl Sink {
-    fn time(&mut self, stamp: Option<i64>, log_time: u64) -> (i64, f64) {
-        let ns = stamp.unwrap_or(log_time.min(i64::MAX as u64) as i64);
-        let t0 = *self.t0.get_or_insert(ns);
-        self.min_ns = self.min_ns.min(ns);
-        (ns, ns.wrapping_sub(t0) as f64 / 1e9)
-    }
-
-    fn push_object(&mut self, stamp: Option<i64>, log_time: u64, o: &ObjectSample) {
-        let (_, t) = self.time(stamp, log_time);
-        let (length, width) = self.object_size(o);
-        if let Some(c) = o.classification {
-            self.classes[c as usize] += 1;
-        }
-        let id = u64::from(o.id);
-        self.max_obj_id = Some(self.max_obj_id.map_or(id, |m| m.max(id)));
-        self.default_id_taken |= id == DEFAULT_EGO_ID;
-        let next = self.actors.len();
-        let k = *self.index.entry(o.id).or_insert(next);
-        if k == next {
-            // An actor can appear at most once per remaining array. Reserving that much costs
-            // address space only (untouched pages are not resident) and saves the copies of
-            // repeated growth; the total stays within (arrays x most objects per array).
-            let want = self.arrays_left;
-            let budget = self
-                .arrays_left
-                .saturating_mul(self.max_per_array.max(1) + 1);
-            let cap = if self.reserved.saturating_add(want) <= budget {
-                want
-            } else {
-                0
-            };
-            self.reserved += cap;
-            self.actors.push((o.id, Vec::with_capacity(cap)));
-        }
-        let nan_if_inf = |v: f64| if v.is_finite() { v } else { f64::NAN };
-        self.actors[k].1.push([
-            t,
-            o.x,
-            o.y,
-            o.yaw,
-            o.vx,
-            o.vy,
-            nan_if_inf(o.ax),
-            nan_if_inf(o.ay),
-            length,
-            width,
-        ]);
-        self.n_rows += 1;
-    }
-
-    fn object_size(&mut self, o: &ObjectSample) -> (f64, f64) {
-        let ok = |v: f64| v.is_finite() && v > 0.0;
-        let [d0, d1, _] = o.dims;
-        match o.shape_type {
-            map::SHAPE_BOX if ok(d0) && ok(d1) => return (d0, d1),
-            map::SHAPE_SPHERE if ok(d0) => return (2.0 * d0, 2.0 * d0),
-            map::SHAPE_CYLINDER | map::SHAPE_CONE if ok(d1) => return (2.0 * d1, 2.0 * d1),
-            _ => {}
-        }
-        self.bad_shapes += 1;
-        (DEFAULT_EGO_LENGTH, DEFAULT_EGO_WIDTH)
+        Ok(EgoIdentity { id, length, width })
     }
 }
 

@@ -3,6 +3,7 @@
 //! translation of the crate's errors into messages that say what is wrong with the file.
 
 use crate::ingest::IngestErrorKind;
+use mcap::sans_io::LinearReaderOptions;
 use mcap::McapError;
 
 pub fn mcap_err(what: impl Into<String>) -> IngestErrorKind {
@@ -41,10 +42,12 @@ pub const MAX_CHUNK_RATIO: u64 = 1024;
 /// Uncompressed chunk sizes up to this are always accepted, bytes.
 pub const MAX_CHUNK_FLOOR: u64 = 64 << 20;
 
-/// Walks the top-level records (length fields only, nothing decompressed) and rejects a chunk
-/// whose claimed uncompressed size does not fit what it stores. Structural damage (a length past
-/// the end) is left to the linear pass, which reports it with more context.
-pub fn precheck_chunks(data: &[u8]) -> Result<(), IngestErrorKind> {
+/// Walks the top-level records of the data section (length fields only, nothing decompressed)
+/// and rejects a chunk whose claimed uncompressed size does not fit what it stores. Returns the
+/// (start, end) of every chunk record found. Structural damage (a length past the end) stops
+/// the walk and is left to the linear pass, which reports it with more context.
+pub fn precheck_chunks(data: &[u8]) -> Result<Vec<(usize, usize)>, IngestErrorKind> {
+    let mut chunks = Vec::new();
     let le64 = |p: usize| {
         data.get(p..p + 8)
             .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
@@ -81,8 +84,19 @@ pub fn precheck_chunks(data: &[u8]) -> Result<(), IngestErrorKind> {
                     data.len()
                 )));
             }
+            chunks.push((p, end));
         }
         p = end;
     }
-    Ok(())
+    Ok(chunks)
+}
+
+/// Options of the validating linear reader: chunk, data and summary CRCs checked, no record
+/// longer than the file.
+pub fn reader_options(data: &[u8]) -> LinearReaderOptions {
+    LinearReaderOptions::default()
+        .with_validate_chunk_crcs(true)
+        .with_validate_data_section_crc(true)
+        .with_validate_summary_section_crc(true)
+        .with_record_length_limit(data.len())
 }

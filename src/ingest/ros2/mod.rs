@@ -7,10 +7,12 @@
 
 pub mod bag_writer;
 pub mod cdr;
+pub mod chunks;
 pub mod container;
 pub mod layout;
 pub mod map;
 pub mod msgdefs;
+pub mod part;
 pub mod plan;
 pub mod schema;
 pub mod synth;
