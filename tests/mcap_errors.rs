@@ -128,6 +128,27 @@ fn chunk_claiming_a_huge_uncompressed_size() {
     }
 }
 
+#[test]
+fn record_running_past_its_uncompressed_chunk() {
+    // A length inside an uncompressed chunk that overruns the chunk (found by the proptest):
+    // the `mcap` crate's reader would overflow on it; we stop it first.
+    let d0 = valid_bag(Compression::None);
+    let (body, len) = first_chunk(&d0);
+    let clen = u32::from_le_bytes(d0[body + 28..body + 32].try_into().unwrap()) as usize;
+    let first = body + 40 + clen;
+    for claim in [len as u64, u64::MAX / 2, 1 << 40] {
+        let mut d = d0.clone();
+        d[first + 1..first + 9].copy_from_slice(&claim.to_le_bytes());
+        expect_mcap(&d, "uncompressed chunk");
+    }
+    // A later record too, not only the chunk's first.
+    let mut d = d0.clone();
+    let second =
+        first + 9 + u64::from_le_bytes(d[first + 1..first + 9].try_into().unwrap()) as usize;
+    d[second + 1..second + 9].copy_from_slice(&(len as u64).to_le_bytes());
+    expect_mcap(&d, "claims");
+}
+
 /// A bag with one Odometry channel whose schema text and messages are given.
 fn crafted(schema_name: &str, encoding: &str, schema: &str, messages: &[Vec<u8>]) -> Vec<u8> {
     let mut out = std::io::Cursor::new(Vec::new());

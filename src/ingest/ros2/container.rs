@@ -84,11 +84,57 @@ pub fn precheck_chunks(data: &[u8]) -> Result<Vec<(usize, usize)>, IngestErrorKi
                     data.len()
                 )));
             }
+            if !compressed {
+                check_stored_records(data, p, body + 40 + clen as usize, csize, end)?;
+            }
             chunks.push((p, end));
         }
         p = end;
     }
     Ok(chunks)
+}
+
+/// Checks that the records stored in an uncompressed chunk (bytes `start .. start + size`) each
+/// fit inside it: the `mcap` crate's reader trusts these lengths and overflows (a panic, or a
+/// wrapped length and a huge allocation in release builds) on one that runs past the chunk end.
+fn check_stored_records(
+    data: &[u8],
+    chunk_at: usize,
+    start: usize,
+    size: u64,
+    chunk_end: usize,
+) -> Result<(), IngestErrorKind> {
+    let Some(stop) = usize::try_from(size)
+        .ok()
+        .and_then(|n| start.checked_add(n))
+    else {
+        return Ok(());
+    };
+    if stop > chunk_end {
+        // The chunk's own length fields disagree; the linear pass reports that.
+        return Ok(());
+    }
+    let bad = |q: usize, what: String| {
+        mcap_err(format!(
+            "the uncompressed chunk at byte {chunk_at} is corrupt: the record at byte {q} {what}"
+        ))
+    };
+    let mut q = start;
+    while q < stop {
+        let Some(head) = data.get(q..q + 9).filter(|_| q + 9 <= stop) else {
+            return Err(bad(q, "is cut off by the end of the chunk".into()));
+        };
+        let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or([0; 8]));
+        let room = (stop - q - 9) as u64;
+        if len > room {
+            return Err(bad(
+                q,
+                format!("claims {len} bytes but only {room} are left in the chunk"),
+            ));
+        }
+        q += 9 + len as usize;
+    }
+    Ok(())
 }
 
 /// Options of the validating linear reader: chunk, data and summary CRCs checked, no record
