@@ -24,6 +24,7 @@ fn logs_schema() -> Schema {
         Field::new("error".into(), DataType::String),
         Field::new("duration_s".into(), DataType::Float64),
         Field::new("distance_km".into(), DataType::Float64),
+        Field::new("driven_s".into(), DataType::Float64),
         Field::new("n_actors".into(), DataType::UInt64),
         Field::new("n_alerts".into(), DataType::UInt64),
         Field::new("n_collisions".into(), DataType::UInt64),
