@@ -15,7 +15,7 @@ use mlcp_audit::frame::TrajectoryFrame;
 use mlcp_audit::ingest::{read_log, ReadOptions};
 use mlcp_audit::mlcp::{default_model_path, Mlcp};
 use mlcp_audit::query::{query, QuerySettings, Selection};
-use mlcp_audit::scan::scripted::{frame, Script};
+use mlcp_audit::scan::scripted::{frame, pace_pack, Script};
 use mlcp_audit::scan::MlcpScorer;
 use std::time::{Duration, Instant};
 
@@ -31,20 +31,7 @@ fn model() -> Mlcp {
 const CUT_IN_T: f64 = 1795.0;
 
 fn hour_with_a_cut_in() -> TrajectoryFrame {
-    let offsets = [
-        (-25.0, 0.0),
-        (35.0, 0.0),
-        (-20.0, 3.5),
-        (0.0, 3.5),
-        (25.0, 3.5),
-        (-15.0, -3.5),
-        (5.0, -3.5),
-        (45.0, -3.5),
-    ];
-    let mut scripts = vec![Script::new(0, 0.0, 0.0, 30.0)];
-    for (i, &(dx, y)) in offsets.iter().enumerate() {
-        scripts.push(Script::new(i as u64 + 1, dx, y, 30.0));
-    }
+    let mut scripts = pace_pack();
     scripts.push(
         Script::new(9, 17.0, -3.5, 30.0)
             .lane_change(CUT_IN_T, 3.0, 3.5)

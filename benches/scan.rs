@@ -18,7 +18,7 @@ use mlcp_audit::ingest::ros2::bag_writer::{self, WriteOptions};
 use mlcp_audit::ingest::ros2::synth::synthetic_frame;
 use mlcp_audit::ingest::{read_log, ReadOptions};
 use mlcp_audit::mlcp::{default_model_path, Mlcp};
-use mlcp_audit::scan::scripted::{frame, Script};
+use mlcp_audit::scan::scripted::{frame, pace_pack};
 use mlcp_audit::scan::{scan_frame, MlcpScorer, ScanSettings, TtcRule};
 use std::time::Duration;
 
@@ -39,20 +39,7 @@ fn model() -> Mlcp {
 /// One hour at 20 Hz: the ego at 30 m/s and 8 others keeping pace in its lane and the lanes
 /// next to it, all inside the proximity box the whole time (every pair is scored every R).
 fn dense_hour() -> TrajectoryFrame {
-    let offsets = [
-        (-25.0, 0.0),
-        (35.0, 0.0),
-        (-20.0, 3.5),
-        (0.0, 3.5),
-        (25.0, 3.5),
-        (-15.0, -3.5),
-        (5.0, -3.5),
-        (45.0, -3.5),
-    ];
-    let mut scripts = vec![Script::new(0, 0.0, 0.0, 30.0)];
-    for (i, &(dx, y)) in offsets.iter().enumerate() {
-        scripts.push(Script::new(i as u64 + 1, dx, y, 30.0));
-    }
+    let scripts = pace_pack();
     frame(&scripts, 0.05, 3600.0 - 0.05)
 }
 

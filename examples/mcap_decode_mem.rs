@@ -31,21 +31,8 @@ fn main() -> anyhow::Result<()> {
         }
         "write-dense" => {
             // The scan benchmark's hour: the ego and 8 others keeping pace around it.
-            use mlcp_audit::scan::scripted::{frame, Script};
-            let offsets = [
-                (-25.0, 0.0),
-                (35.0, 0.0),
-                (-20.0, 3.5),
-                (0.0, 3.5),
-                (25.0, 3.5),
-                (-15.0, -3.5),
-                (5.0, -3.5),
-                (45.0, -3.5),
-            ];
-            let mut scripts = vec![Script::new(0, 0.0, 0.0, 30.0)];
-            for (i, &(dx, y)) in offsets.iter().enumerate() {
-                scripts.push(Script::new(i as u64 + 1, dx, y, 30.0));
-            }
+            use mlcp_audit::scan::scripted::{frame, pace_pack};
+            let scripts = pace_pack();
             let f = frame(&scripts, 0.05, 3600.0 - 0.05);
             mcap::write(&f, path, &WriteOptions::default())?;
             println!("wrote {} rows to {}", f.len(), path.display());

@@ -3,29 +3,9 @@
 
 mod common;
 
-use common::{stderr, Workdir};
+use common::{csv_rows as rows, stderr, Workdir};
 use std::collections::HashMap;
 use std::path::Path;
-
-fn rows(text: &str) -> Vec<HashMap<String, String>> {
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    lines
-        .map(|l| {
-            // The evidence column holds JSON with commas: keep the first columns only.
-            header
-                .iter()
-                .cloned()
-                .zip(l.split(',').map(str::to_string))
-                .collect()
-        })
-        .collect()
-}
 
 #[test]
 fn sample_log_collisions_and_fault_match_the_truth() {

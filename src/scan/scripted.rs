@@ -106,6 +106,26 @@ impl Script {
     }
 }
 
+/// The dense traffic of the speed benchmarks: the ego (id 0) at 30 m/s and 8 others (ids 1–8)
+/// keeping pace in its lane and the lanes next to it, all inside scan's proximity box.
+pub fn pace_pack() -> Vec<Script> {
+    const OFFSETS: [(f64, f64); 8] = [
+        (-25.0, 0.0),
+        (35.0, 0.0),
+        (-20.0, 3.5),
+        (0.0, 3.5),
+        (25.0, 3.5),
+        (-15.0, -3.5),
+        (5.0, -3.5),
+        (45.0, -3.5),
+    ];
+    let mut scripts = vec![Script::new(0, 0.0, 0.0, 30.0)];
+    for (i, &(dx, y)) in OFFSETS.iter().enumerate() {
+        scripts.push(Script::new(i as u64 + 1, dx, y, 30.0));
+    }
+    scripts
+}
+
 /// Samples every script every `dt` seconds over `[0, t_end]`.
 pub fn try_frame(scripts: &[Script], dt: f64, t_end: f64) -> Result<TrajectoryFrame, FrameError> {
     let n = (t_end / dt).round() as usize;

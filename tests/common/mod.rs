@@ -63,3 +63,24 @@ pub fn two_car_csv(n: usize, dt: f64) -> String {
 pub fn exists(p: &Path) -> bool {
     p.exists()
 }
+
+/// Rows of a CSV with a header row, as maps. Cells are split at every comma, so a column after
+/// one holding commas (the events' JSON `evidence`) is cut: read only the columns before it.
+pub fn csv_rows(text: &str) -> Vec<std::collections::HashMap<String, String>> {
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap_or_default()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(str::to_string))
+                .collect()
+        })
+        .collect()
+}

@@ -7,7 +7,8 @@ use std::process::Output;
 
 #[path = "../common/mod.rs"]
 pub mod common;
-pub use common::{stderr, stdout, Workdir};
+#[allow(unused_imports)] // not every test file uses every helper
+pub use common::{csv_rows, stderr, stdout, Workdir};
 
 /// `mlcp-audit samples --out logs` then `scan logs --out scan` (exit 3: collisions found).
 pub fn sample_scan(w: &Workdir) -> PathBuf {
@@ -36,24 +37,4 @@ pub fn f(v: &serde_json::Value, ptr: &str) -> f64 {
     v.pointer(ptr)
         .and_then(|x| x.as_f64())
         .unwrap_or_else(|| panic!("{ptr} is not a number: {:?}", v.pointer(ptr)))
-}
-
-/// Rows of a CSV whose columns before `evidence` hold no commas, as maps.
-pub fn csv_rows(text: &str) -> Vec<std::collections::HashMap<String, String>> {
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    lines
-        .map(|l| {
-            header
-                .iter()
-                .cloned()
-                .zip(l.split(',').map(str::to_string))
-                .collect()
-        })
-        .collect()
 }
