@@ -77,7 +77,7 @@ pub fn read_bytes(path: &Path, data: &[u8], opts: &ReadOptions) -> Result<Log, I
 }
 
 use super::ros2::chunks::top_level_pass;
-use super::ros2::container::{explain, mcap_err, precheck_chunks, reader_options};
+use super::ros2::container::{explain, feed, mcap_err, precheck_chunks, reader_options};
 pub use super::ros2::container::{MAX_CHUNK_FLOOR, MAX_CHUNK_RATIO};
 
 /// Which role a channel plays.
@@ -165,12 +165,7 @@ impl<'o> State<'o> {
         let mut fed = 0usize;
         while let Some(ev) = reader.next_event() {
             match ev.map_err(|e| explain(&e, fed, data.len()))? {
-                LinearReadEvent::ReadRequest(n) => {
-                    let n = n.min(data.len() - fed);
-                    reader.insert(n).copy_from_slice(&data[fed..fed + n]);
-                    reader.notify_read(n);
-                    fed += n;
-                }
+                LinearReadEvent::ReadRequest(n) => feed(&mut reader, data, &mut fed, n),
                 LinearReadEvent::Record { data: body, opcode } => {
                     let rec = mcap::parse_record(opcode, body)
                         .map_err(|e| explain(&e, fed, data.len()))?;

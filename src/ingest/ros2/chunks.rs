@@ -4,7 +4,7 @@
 //! buffers are allocated once per thread; an empty private record fed after each chunk marks
 //! where the chunk ended.
 
-use super::container::{explain, mcap_err, reader_options};
+use super::container::{explain, feed, mcap_err, reader_options};
 use super::part::{Decoders, MsgError, Part};
 use crate::ingest::IngestErrorKind;
 use mcap::records::Record;
@@ -151,12 +151,7 @@ pub fn top_level_pass(data: &[u8]) -> Result<Option<TopLevel>, IngestErrorKind> 
     let mut fed = 0usize;
     while let Some(ev) = reader.next_event() {
         match ev.map_err(|e| explain(&e, fed, data.len()))? {
-            LinearReadEvent::ReadRequest(n) => {
-                let n = n.min(data.len() - fed);
-                reader.insert(n).copy_from_slice(&data[fed..fed + n]);
-                reader.notify_read(n);
-                fed += n;
-            }
+            LinearReadEvent::ReadRequest(n) => feed(&mut reader, data, &mut fed, n),
             LinearReadEvent::Record { data: body, opcode } => match opcode {
                 OP_MESSAGE => return Ok(None),
                 // The reader asks for exactly the bytes it needs, so a chunk record ends where

@@ -3,7 +3,7 @@
 //! translation of the crate's errors into messages that say what is wrong with the file.
 
 use crate::ingest::IngestErrorKind;
-use mcap::sans_io::LinearReaderOptions;
+use mcap::sans_io::{LinearReader, LinearReaderOptions};
 use mcap::McapError;
 
 pub fn mcap_err(what: impl Into<String>) -> IngestErrorKind {
@@ -135,6 +135,15 @@ fn check_stored_records(
         q += 9 + len as usize;
     }
     Ok(())
+}
+
+/// Answers the linear reader's request for `n` more bytes from `data`, of which `*fed` were
+/// given already (fewer at the end of the file: the reader then reports the truncation).
+pub fn feed(reader: &mut LinearReader, data: &[u8], fed: &mut usize, n: usize) {
+    let n = n.min(data.len() - *fed);
+    reader.insert(n).copy_from_slice(&data[*fed..*fed + n]);
+    reader.notify_read(n);
+    *fed += n;
 }
 
 /// Options of the validating linear reader: chunk, data and summary CRCs checked, no record
