@@ -44,26 +44,23 @@ fn i(ptr: &str, v: u64) -> String {
 }
 
 fn rate(ptr: &str, r: &Rate) -> String {
-    let head = n(&format!("{ptr}/value"), r.value);
-    if r.value.is_none() {
-        return head;
-    }
-    format!(
-        "{head} <span class=\"ci\">[{}, {}]</span>",
-        n(&format!("{ptr}/lo"), r.lo),
-        n(&format!("{ptr}/hi"), r.hi)
-    )
+    estimate(ptr, r.value, r.lo, r.hi)
 }
 
 fn ratio(ptr: &str, r: &Ratio) -> String {
-    let head = n(&format!("{ptr}/value"), r.value);
-    if r.value.is_none() {
+    estimate(ptr, r.value, r.lo, r.hi)
+}
+
+/// A value with its confidence interval (only the value when there is none).
+fn estimate(ptr: &str, value: Option<f64>, lo: Option<f64>, hi: Option<f64>) -> String {
+    let head = n(&format!("{ptr}/value"), value);
+    if value.is_none() {
         return head;
     }
     format!(
         "{head} <span class=\"ci\">[{}, {}]</span>",
-        n(&format!("{ptr}/lo"), r.lo),
-        n(&format!("{ptr}/hi"), r.hi)
+        n(&format!("{ptr}/lo"), lo),
+        n(&format!("{ptr}/hi"), hi)
     )
 }
 
