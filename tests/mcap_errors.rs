@@ -129,6 +129,48 @@ fn chunk_claiming_a_huge_uncompressed_size() {
 }
 
 #[test]
+fn chunk_with_an_unknown_compression() {
+    let mut d = valid_bag(Compression::Zstd);
+    let (body, _) = first_chunk(&d);
+    // The compression name follows the start and end times, the size and the CRC.
+    assert_eq!(&d[body + 32..body + 36], b"zstd");
+    d[body + 32..body + 36].copy_from_slice(b"brot");
+    expect_mcap(&d, "compression not supported");
+    expect_mcap(&d, "brot");
+}
+
+#[test]
+fn chunk_whose_uncompressed_size_is_wrong() {
+    // Slightly off sizes pass the plausibility precheck; decompression must notice them.
+    for c in [Compression::Zstd, Compression::Lz4] {
+        for delta in [-1i64, 1, 4096] {
+            let mut d = valid_bag(c);
+            let (body, _) = first_chunk(&d);
+            let size = u64::from_le_bytes(d[body + 16..body + 24].try_into().unwrap());
+            let claim = (size as i64 + delta) as u64;
+            d[body + 16..body + 24].copy_from_slice(&claim.to_le_bytes());
+            expect_mcap(&d, "does not decompress");
+        }
+    }
+}
+
+#[test]
+fn corrupt_compressed_bytes() {
+    for c in [Compression::Zstd, Compression::Lz4] {
+        let mut d = valid_bag(c);
+        let (body, len) = first_chunk(&d);
+        // Overwrite the middle of the compressed records: a decoding error or a CRC mismatch,
+        // either way a typed MCAP error.
+        for b in &mut d[body + len / 2..body + len / 2 + 64] {
+            *b = 0xA5;
+        }
+        let e = read(&d).unwrap_err();
+        assert!(matches!(e.kind, IngestErrorKind::Mcap(_)), "{e}");
+        assert!(e.to_string().contains("corrupt"), "{e}");
+    }
+}
+
+#[test]
 fn record_running_past_its_uncompressed_chunk() {
     // A length inside an uncompressed chunk that overruns the chunk (found by the proptest):
     // the `mcap` crate's reader would overflow on it; we stop it first.

@@ -278,10 +278,18 @@ impl FrameBuilder {
         let n = self.t.len();
         // Columns are moved into Polars (`from_vec` does not copy, `Column::new` would).
         let f = |name: &str, v: Vec<f64>| Float64Chunked::from_vec(name.into(), v).into_column();
-        let roles = StringChunked::from_iter_values(
+        // The role strings are gathered from a two-value column (a copy of 16-byte views),
+        // not pushed one by one.
+        let values = StringChunked::from_slice(
             schema::ROLE.into(),
-            self.role.iter().map(|r| r.as_str()),
+            &[Role::Ego.as_str(), Role::Other.as_str()],
         );
+        let index: Vec<IdxSize> = self
+            .role
+            .iter()
+            .map(|r| IdxSize::from(*r == Role::Other))
+            .collect();
+        let roles = values.take(&IdxCa::from_vec(PlSmallStr::EMPTY, index))?;
         let cols = vec![
             f(schema::T, self.t),
             UInt64Chunked::from_vec(schema::ACTOR_ID.into(), self.actor_id).into_column(),

@@ -211,34 +211,108 @@ fn check_dtype(
 
 /// Checks finite values, ordering, roles and sizes; returns the per-actor row spans.
 fn validate_rows(df: &DataFrame) -> Result<Vec<ActorSpan>, FrameError> {
-    let ids: Vec<u64> = df
-        .column(schema::ACTOR_ID)?
-        .u64()?
-        .into_no_null_iter()
-        .collect();
+    // One chunk and no nulls (checked by the caller): the columns are read in place.
+    let ids = df.column(schema::ACTOR_ID)?.u64()?.cont_slice()?;
     let roles = df.column(schema::ROLE)?.str()?;
-    let t = df.column(schema::T)?.f64()?.cont_slice()?.to_vec();
+    let t = df.column(schema::T)?.f64()?.cont_slice()?;
     for name in schema::FLOAT_COLUMNS {
         let col = df.column(name)?.f64()?.cont_slice()?;
-        for (i, &v) in col.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(FrameError::NonFinite {
-                    column: name.into(),
-                    value: v,
-                    actor_id: ids[i],
-                    t: t[i],
-                });
+        let size = name == schema::LENGTH || name == schema::WIDTH;
+        // Branch-free passes over blocks (vectorised); the first bad value is looked for only
+        // when a block has one.
+        let ok = |b: &[f64]| {
+            if size {
+                b.iter()
+                    .fold(true, |ok, &v| ok & (v > 0.0) & (v < f64::INFINITY))
+            } else {
+                b.iter().fold(true, |ok, v| ok & v.is_finite())
             }
-            if (name == schema::LENGTH || name == schema::WIDTH) && v <= 0.0 {
-                return Err(FrameError::NonPositive {
-                    column: name.into(),
-                    value: v,
-                    actor_id: ids[i],
-                    t: t[i],
-                });
-            }
+        };
+        if col.chunks(1024).all(ok) {
+            continue;
         }
+        let i = col
+            .iter()
+            .position(|&v| !(v.is_finite() && (!size || v > 0.0)))
+            .unwrap_or(0);
+        let v = col[i];
+        return Err(if v.is_finite() {
+            FrameError::NonPositive {
+                column: name.into(),
+                value: v,
+                actor_id: ids[i],
+                t: t[i],
+            }
+        } else {
+            FrameError::NonFinite {
+                column: name.into(),
+                value: v,
+                actor_id: ids[i],
+                t: t[i],
+            }
+        });
     }
+    let spans = match actor_spans(ids, t, roles) {
+        Some(spans) => spans,
+        None => first_row_error(ids, t, roles)?,
+    };
+    let egos: Vec<String> = spans
+        .iter()
+        .filter(|s| s.role == Role::Ego)
+        .map(|s| s.actor_id.to_string())
+        .collect();
+    if egos.len() > 1 {
+        return Err(FrameError::SeveralEgos {
+            count: egos.len(),
+            ids: egos.join(", "),
+        });
+    }
+    Ok(spans)
+}
+
+/// The per-actor row spans when every row is in order (ids ascending, time strictly increasing
+/// per actor) and each actor keeps one valid role; `None` when some row is not, which
+/// [`first_row_error`] then names. Works on whole spans: a role is parsed once per actor and its
+/// rows compared in one vectorised pass.
+fn actor_spans(ids: &[u64], t: &[f64], roles: &StringChunked) -> Option<Vec<ActorSpan>> {
+    let mut spans = Vec::new();
+    let mut start = 0;
+    while start < ids.len() {
+        let id = ids[start];
+        let end = start
+            + ids[start..]
+                .iter()
+                .position(|&i| i != id)
+                .unwrap_or(ids.len() - start);
+        if ids.get(end).is_some_and(|&next| next < id) {
+            return None;
+        }
+        if !t[start..end].windows(2).all(|w| w[0] < w[1]) {
+            return None;
+        }
+        let first = roles.get(start)?;
+        let role = Role::parse(first)?;
+        if !roles.slice(start as i64, end - start).equal(first).all() {
+            return None;
+        }
+        spans.push(ActorSpan {
+            actor_id: id,
+            role,
+            start,
+            end,
+        });
+        start = end;
+    }
+    Some(spans)
+}
+
+/// Walks the rows in order and reports the first one that is out of order or has a bad or
+/// changing role (the spans when there is none).
+fn first_row_error(
+    ids: &[u64],
+    t: &[f64],
+    roles: &StringChunked,
+) -> Result<Vec<ActorSpan>, FrameError> {
     let mut spans: Vec<ActorSpan> = Vec::new();
     for (i, role_str) in roles.iter().enumerate() {
         let role_str = role_str.unwrap_or("");
@@ -278,16 +352,104 @@ fn validate_rows(df: &DataFrame) -> Result<Vec<ActorSpan>, FrameError> {
             }),
         }
     }
-    let egos: Vec<String> = spans
-        .iter()
-        .filter(|s| s.role == Role::Ego)
-        .map(|s| s.actor_id.to_string())
-        .collect();
-    if egos.len() > 1 {
-        return Err(FrameError::SeveralEgos {
-            count: egos.len(),
-            ids: egos.join(", "),
-        });
-    }
     Ok(spans)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A frame of rows (t, actor id, role), with x = t and fixed other values.
+    fn df(rows: &[(f64, u64, &str)]) -> DataFrame {
+        let t: Vec<f64> = rows.iter().map(|r| r.0).collect();
+        let ids: Vec<u64> = rows.iter().map(|r| r.1).collect();
+        let roles: Vec<&str> = rows.iter().map(|r| r.2).collect();
+        let n = rows.len();
+        let mut cols = vec![
+            Column::new(schema::T.into(), t.clone()),
+            Column::new(schema::ACTOR_ID.into(), ids),
+            Column::new(schema::ROLE.into(), roles),
+        ];
+        for name in &schema::FLOAT_COLUMNS[1..] {
+            let v = if *name == schema::X {
+                t.clone()
+            } else {
+                vec![1.0; n]
+            };
+            cols.push(Column::new((*name).into(), v));
+        }
+        DataFrame::new(n, cols).unwrap()
+    }
+
+    #[test]
+    fn spans_and_roles_of_a_valid_frame() {
+        let f = TrajectoryFrame::new(df(&[
+            (0.0, 1, "ego"),
+            (0.1, 1, "ego"),
+            (0.0, 4, "other"),
+            (0.1, 4, "other"),
+            (0.2, 4, "other"),
+        ]))
+        .unwrap();
+        assert_eq!(f.actor_ids(), vec![1, 4]);
+        assert_eq!(f.ego_id(), Some(1));
+        assert_eq!(f.track(4).unwrap().t.len(), 3);
+    }
+
+    #[test]
+    fn role_spelling_may_vary_but_not_the_role() {
+        // Case differs within an actor: still one role.
+        let f = TrajectoryFrame::new(df(&[(0.0, 1, "EGO"), (0.1, 1, "ego"), (0.0, 2, "Other")]));
+        assert_eq!(f.unwrap().ego_id(), Some(1));
+        let e = TrajectoryFrame::new(df(&[(0.0, 1, "ego"), (0.1, 1, "other")])).unwrap_err();
+        assert!(
+            matches!(e, FrameError::RoleChange { actor_id: 1, .. }),
+            "{e}"
+        );
+        let e = TrajectoryFrame::new(df(&[(0.0, 1, "ego"), (0.0, 2, "cyclist")])).unwrap_err();
+        assert!(matches!(e, FrameError::BadRole { row: 1, .. }), "{e}");
+    }
+
+    #[test]
+    fn the_first_bad_row_is_reported() {
+        // Time going back within an actor, ids going back, a repeated time.
+        let e = TrajectoryFrame::new(df(&[(0.0, 1, "ego"), (0.2, 1, "ego"), (0.1, 1, "ego")]))
+            .unwrap_err();
+        assert!(matches!(e, FrameError::Unsorted { actor_id: 1, .. }), "{e}");
+        let e = TrajectoryFrame::new(df(&[(0.0, 2, "ego"), (0.0, 1, "other")])).unwrap_err();
+        assert!(matches!(e, FrameError::Unsorted { actor_id: 1, .. }), "{e}");
+        let e = TrajectoryFrame::new(df(&[(0.0, 1, "ego"), (0.0, 1, "ego")])).unwrap_err();
+        assert!(matches!(e, FrameError::Unsorted { .. }), "{e}");
+        // A bad role before an ordering error is named first, as a row-by-row pass meets it.
+        let e = TrajectoryFrame::new(df(&[(0.0, 1, "ego"), (0.0, 1, "x")])).unwrap_err();
+        assert!(matches!(e, FrameError::BadRole { row: 1, .. }), "{e}");
+        let e = TrajectoryFrame::new(df(&[(0.0, 1, "ego"), (0.0, 2, "ego")])).unwrap_err();
+        assert!(matches!(e, FrameError::SeveralEgos { count: 2, .. }), "{e}");
+    }
+
+    #[test]
+    fn non_finite_and_non_positive_values_name_the_row() {
+        // Past the first block of 1,024 values, to exercise the block pass and the search.
+        let rows: Vec<(f64, u64, &str)> = (0..3000).map(|i| (i as f64, 1, "ego")).collect();
+        let mut d = df(&rows);
+        let mut y = vec![1.0; 3000];
+        y[2500] = f64::NAN;
+        d.with_column(Column::new(schema::Y.into(), y)).unwrap();
+        let e = TrajectoryFrame::new(d.clone()).unwrap_err();
+        assert!(
+            matches!(e, FrameError::NonFinite { ref column, t, .. } if column == "y" && t == 2500.0),
+            "{e}"
+        );
+        let mut w = vec![1.8; 3000];
+        w[1700] = 0.0;
+        w[2900] = f64::INFINITY;
+        d.with_column(Column::new(schema::Y.into(), vec![1.0; 3000]))
+            .unwrap();
+        d.with_column(Column::new(schema::WIDTH.into(), w)).unwrap();
+        let e = TrajectoryFrame::new(d).unwrap_err();
+        assert!(
+            matches!(e, FrameError::NonPositive { ref column, t, .. } if column == "width" && t == 1700.0),
+            "{e}"
+        );
+    }
 }

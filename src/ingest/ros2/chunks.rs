@@ -1,14 +1,21 @@
-//! Chunks of an MCAP file decoded on their own (on the rayon pool, one [`Worker`] per thread):
-//! each chunk record is fed to a sans-I/O reader that decompresses it, checks its CRC and yields
-//! its messages, which are decoded into a [`Part`]. The reader is kept across chunks, so its
-//! buffers are allocated once per thread; an empty private record fed after each chunk marks
-//! where the chunk ended.
+//! Chunks of an MCAP file decoded on their own (on the rayon pool, one [`Worker`] per thread).
+//! A chunk record is parsed here, its records decompressed in one call into a buffer the worker
+//! keeps (zstd, lz4, or none: then they are read in place), their CRC checked, and the messages
+//! decoded straight from that buffer into a [`Part`].
+//!
+//! This is the hot path of reading a bag, so it does not go through the `mcap` crate's
+//! streaming reader: that one copies each compressed chunk into its own buffer, decompresses in
+//! 64 KiB steps and parses every record header generically, which cost about a quarter of the
+//! read. The crate still reads the summary, the top-level records and, in the sequential
+//! fallback, everything; its error types name what is wrong here too ([`explain`]).
 
 use super::container::{explain, feed, mcap_err, reader_options};
 use super::part::{Decoders, MsgError, Part};
 use crate::ingest::IngestErrorKind;
 use mcap::records::Record;
-use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use mcap::sans_io::{LinearReadEvent, LinearReader};
+use mcap::McapError;
+use std::io::Read;
 
 /// Why a chunk decoded on its own did not give a [`Part`].
 pub enum ChunkErr {
@@ -24,22 +31,53 @@ pub const OP_CHANNEL: u8 = 0x04;
 pub const OP_SCHEMA: u8 = 0x03;
 pub const OP_METADATA: u8 = 0x0C;
 
+/// Bytes of a message record's header: channel id, sequence, log time, publish time.
+const MESSAGE_HEADER: usize = 2 + 4 + 8 + 8;
+
 pub fn unknown_channel(sequence: u32, channel: u16) -> IngestErrorKind {
     mcap_err(format!(
         "message {sequence} refers to channel {channel}, which is not defined before it"
     ))
 }
 
-/// Opcode of the empty private record fed after each chunk: when the reader yields it, the
-/// chunk before it has been read completely.
-const OP_SENTINEL: u8 = 0x80;
-const SENTINEL: [u8; 9] = [OP_SENTINEL, 0, 0, 0, 0, 0, 0, 0, 0];
+/// Little-endian fields read off a byte slice, front to back; `None` past its end.
+struct Fields<'a>(&'a [u8]);
 
-/// One thread's chunk decoder: a sans-I/O reader kept across chunks (so its buffers are
-/// allocated once per thread, not once per chunk), the channel decoders, and a capacity hint
-/// for per-actor rows learnt from the previous chunk.
+impl<'a> Fields<'a> {
+    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+        if n > self.0.len() {
+            return None;
+        }
+        let (a, b) = self.0.split_at(n);
+        self.0 = b;
+        Some(a)
+    }
+    fn u32(&mut self) -> Option<u32> {
+        self.take(4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+    fn u64(&mut self) -> Option<u64> {
+        self.take(8)
+            .and_then(|b| b.try_into().ok())
+            .map(u64::from_le_bytes)
+    }
+    /// A `u32`- or `u64`-length-prefixed byte string.
+    fn bytes(&mut self, wide: bool) -> Option<&'a [u8]> {
+        let n = if wide {
+            self.u64()?
+        } else {
+            u64::from(self.u32()?)
+        };
+        self.take(usize::try_from(n).ok()?)
+    }
+}
+
+/// One thread's chunk decoder: the decompressor and output buffer, kept across chunks (so they
+/// are allocated once per thread, not once per chunk), the channel decoders, and a capacity
+/// hint for per-actor rows learnt from the previous chunk.
 pub struct Worker {
-    reader: LinearReader,
+    zstd: Option<zstd::bulk::Decompressor<'static>>,
+    buf: Vec<u8>,
     file_len: usize,
     dec: Decoders,
     hint: usize,
@@ -48,88 +86,120 @@ pub struct Worker {
 impl Worker {
     pub fn new(dec: Decoders, file_len: usize) -> Self {
         Worker {
-            reader: Self::reader(file_len),
+            zstd: None,
+            buf: Vec::new(),
             file_len,
             dec,
             hint: 0,
         }
     }
 
-    fn reader(file_len: usize) -> LinearReader {
-        LinearReader::new_with_options(
-            LinearReaderOptions::default()
-                .with_skip_start_magic(true)
-                .with_skip_end_magic(true)
-                .with_validate_chunk_crcs(true)
-                .with_record_length_limit(file_len),
-        )
-    }
-
     /// Decompresses and decodes one chunk record (opcode, length and body; `at` is its offset in
-    /// the file): the chunk CRC is checked, no record may be longer than the file, and messages
-    /// are decoded straight from the decompressed bytes. After an error the reader is replaced.
+    /// the file, `known` the channel ids the summary lists, sorted). The chunk's uncompressed
+    /// size was checked against what it stores before ([`super::container::precheck_chunks`]),
+    /// so the buffer it sizes is bounded by the file.
     pub fn chunk(&mut self, rec: &[u8], at: usize, known: &[u16]) -> Result<Part, ChunkErr> {
-        let r = self.chunk_inner(rec, at, known);
-        if r.is_err() {
-            self.reader = Self::reader(self.file_len);
+        let bad = |e: McapError| ChunkErr::Kind(explain(&e, at, self.file_len));
+        let cut = || {
+            bad(McapError::BadChunkLength {
+                header: rec.len() as u64,
+                available: rec.len() as u64,
+            })
+        };
+        let mut f = Fields(rec.get(9..).ok_or_else(cut)?);
+        let (_start, _end) = (f.u64().ok_or_else(cut)?, f.u64().ok_or_else(cut)?);
+        let size = f.u64().ok_or_else(cut)?;
+        let crc = f.u32().ok_or_else(cut)?;
+        let compression = f.bytes(false).ok_or_else(cut)?;
+        let stored = f.bytes(true).ok_or_else(cut)?;
+        let size = usize::try_from(size).map_err(|_| bad(McapError::ChunkTooLarge(size)))?;
+        let records: &[u8] = match compression {
+            b"" => stored,
+            b"zstd" => {
+                let z = match &mut self.zstd {
+                    Some(z) => z,
+                    None => self.zstd.insert(
+                        zstd::bulk::Decompressor::new()
+                            .map_err(|e| bad(McapError::DecompressionError(e.to_string())))?,
+                    ),
+                };
+                self.buf.clear();
+                self.buf.reserve(size);
+                z.decompress_to_buffer(stored, &mut self.buf)
+                    .map_err(|e| bad(McapError::DecompressionError(e.to_string())))?;
+                &self.buf
+            }
+            b"lz4" => {
+                self.buf.clear();
+                self.buf.reserve(size);
+                lz4::Decoder::new(stored)
+                    .and_then(|d| d.take(size as u64 + 1).read_to_end(&mut self.buf))
+                    .map_err(|e| bad(McapError::DecompressionError(e.to_string())))?;
+                &self.buf
+            }
+            other => {
+                let name = String::from_utf8_lossy(other).into_owned();
+                return Err(bad(McapError::UnsupportedCompression(name)));
+            }
+        };
+        if records.len() != size {
+            return Err(bad(McapError::DecompressionError(format!(
+                "the chunk holds {} bytes, its header says {size}",
+                records.len()
+            ))));
         }
-        r
-    }
-
-    fn chunk_inner(&mut self, rec: &[u8], at: usize, known: &[u16]) -> Result<Part, ChunkErr> {
-        let mut part = Part::with_hint(self.hint);
-        let (file_len, total) = (self.file_len, rec.len() + SENTINEL.len());
-        let mut fed = 0usize;
-        let bad = |e: &mcap::McapError, fed: usize| ChunkErr::Kind(explain(e, at + fed, file_len));
-        loop {
-            let Some(ev) = self.reader.next_event() else {
-                return Err(bad(&mcap::McapError::UnexpectedEoc, fed));
-            };
-            match ev.map_err(|e| bad(&e, fed))? {
-                LinearReadEvent::ReadRequest(n) => {
-                    if fed == total {
-                        // The chunk wants more bytes than its record holds.
-                        return Err(bad(&mcap::McapError::UnexpectedEoc, fed));
-                    }
-                    let n = n.min(total - fed);
-                    let buf = self.reader.insert(n);
-                    // The record's bytes, then (once they are all fed) the sentinel's.
-                    let from_rec = n.min(rec.len().saturating_sub(fed));
-                    buf[..from_rec].copy_from_slice(&rec[fed..fed + from_rec]);
-                    let s = fed + from_rec - rec.len().min(fed + from_rec);
-                    buf[from_rec..].copy_from_slice(&SENTINEL[s..s + n - from_rec]);
-                    self.reader.notify_read(n);
-                    fed += n;
-                }
-                LinearReadEvent::Record { data, opcode } => match opcode {
-                    OP_SENTINEL if fed == total => break,
-                    OP_MESSAGE => {
-                        let Record::Message { header: h, data } =
-                            mcap::parse_record(opcode, data).map_err(|e| bad(&e, fed))?
-                        else {
-                            continue;
-                        };
-                        if known.binary_search(&h.channel_id).is_err() {
-                            return Err(ChunkErr::Kind(unknown_channel(h.sequence, h.channel_id)));
-                        }
-                        part.message(&mut self.dec, h.channel_id, h.log_time, &data)
-                            .map_err(ChunkErr::Msg)?;
-                    }
-                    OP_CHANNEL => {
-                        let rec = mcap::parse_record(opcode, data).map_err(|e| bad(&e, fed))?;
-                        if let Record::Channel(c) = rec {
-                            if known.binary_search(&c.id).is_err() {
-                                return Err(ChunkErr::Fallback);
-                            }
-                        }
-                    }
-                    _ => {}
-                },
+        if crc != 0 {
+            let calculated = crc32fast::hash(records);
+            if calculated != crc {
+                return Err(bad(McapError::BadChunkCrc {
+                    saved: crc,
+                    calculated,
+                }));
             }
         }
+        let part = decode_records(records, known, &mut self.dec, self.hint, &bad)?;
         self.hint = part.largest_actor();
         Ok(part)
     }
+}
+
+/// Decodes the records of one decompressed chunk into a [`Part`].
+fn decode_records(
+    mut rest: &[u8],
+    known: &[u16],
+    dec: &mut Decoders,
+    hint: usize,
+    bad: &dyn Fn(McapError) -> ChunkErr,
+) -> Result<Part, ChunkErr> {
+    let mut part = Part::with_hint(hint);
+    while !rest.is_empty() {
+        let Some((&op, after)) = rest.split_first() else {
+            break;
+        };
+        let mut f = Fields(after);
+        let body = f.bytes(true).ok_or_else(|| bad(McapError::UnexpectedEoc))?;
+        rest = f.0;
+        match op {
+            OP_MESSAGE if body.len() >= MESSAGE_HEADER => {
+                let channel = u16::from_le_bytes([body[0], body[1]]);
+                let sequence = u32::from_le_bytes([body[2], body[3], body[4], body[5]]);
+                let log_time = u64::from_le_bytes(body[6..14].try_into().unwrap_or([0; 8]));
+                if known.binary_search(&channel).is_err() {
+                    return Err(ChunkErr::Kind(unknown_channel(sequence, channel)));
+                }
+                part.message(dec, channel, log_time, &body[MESSAGE_HEADER..])
+                    .map_err(ChunkErr::Msg)?;
+            }
+            OP_MESSAGE | OP_CHANNEL => match mcap::parse_record(op, body).map_err(bad)? {
+                Record::Channel(c) if known.binary_search(&c.id).is_err() => {
+                    return Err(ChunkErr::Fallback)
+                }
+                _ => {}
+            },
+            _ => {}
+        }
+    }
+    Ok(part)
 }
 
 /// What the top-level pass of the parallel read found: the chunk records' (start, end)
