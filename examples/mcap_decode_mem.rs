@@ -7,7 +7,8 @@
 //! ```
 //! (`write-dense` writes the scan benchmark's hour instead: the ego and 8 others around it.)
 //! `read` prints the frame's size, the file's size and the decode time; `time -v` gives the peak
-//! resident set size to compare against (2 x frame + file).
+//! resident set size to compare against (2 x frame + file). `read FILE N` reads it N times in
+//! one process and reports the fastest (`RAYON_NUM_THREADS=1` for the one-core figure).
 
 use mlcp_audit::ingest::mcap::{self, WriteOptions};
 use mlcp_audit::ingest::ros2::synth::synthetic_frame;
@@ -19,9 +20,12 @@ fn main() -> anyhow::Result<()> {
     // `RUST_LOG=debug` prints the reader's phase timings.
     env_logger::init();
     let args: Vec<String> = std::env::args().collect();
-    let (mode, path) = match args.as_slice() {
-        [_, m, p] => (m.as_str(), Path::new(p)),
-        _ => anyhow::bail!("usage: mcap_decode_mem write|write-dense|read|stream FILE.mcap"),
+    let (mode, path, repeat) = match args.as_slice() {
+        [_, m, p] => (m.as_str(), Path::new(p), 1),
+        [_, m, p, n] => (m.as_str(), Path::new(p), n.parse()?),
+        _ => {
+            anyhow::bail!("usage: mcap_decode_mem write|write-dense|read|stream FILE.mcap [REPEAT]")
+        }
     };
     match mode {
         "write" => {
@@ -38,9 +42,17 @@ fn main() -> anyhow::Result<()> {
             println!("wrote {} rows to {}", f.len(), path.display());
         }
         "read" => {
-            let start = Instant::now();
-            let log = mcap::read(path, &ReadOptions::default())?;
-            let secs = start.elapsed().as_secs_f64();
+            // With REPEAT > 1 the file is read that many times in one process (as the criterion
+            // benchmark does) and the fastest read is reported.
+            let mut secs = f64::INFINITY;
+            let mut log = None;
+            for _ in 0..repeat.max(1) {
+                drop(log.take());
+                let start = Instant::now();
+                log = Some(mcap::read(path, &ReadOptions::default())?);
+                secs = secs.min(start.elapsed().as_secs_f64());
+            }
+            let log = log.expect("read at least once");
             let rows = log.frame.len();
             let objects = rows
                 - log

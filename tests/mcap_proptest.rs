@@ -286,6 +286,40 @@ proptest! {
     }
 
     #[test]
+    fn plan_and_generic_decoder_agree_on_damaged_messages((specs, consts) in schema_specs(), seed in any::<u64>(),
+                                                         cut in any::<prop::sample::Index>(),
+                                                         flips in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..3)) {
+        // The plan's fast path only says "no" and its checked path says why: a damaged message
+        // the generic decoder accepts must decode through the plan with the same values, and one
+        // the plan rejects must be rejected by the generic decoder too (which is stricter: it
+        // also checks UTF-8).
+        let layout = compile(&build_schema(&specs, &consts)).unwrap();
+        let mut rng = StdRng::seed_from_u64(seed);
+        let v = random_value(&layout, layout.root, &mut rng);
+        let mut want = Vec::new();
+        numeric_paths(&layout, layout.root, &v, "", &mut want);
+        let reqs: Vec<Request<'_>> = want.iter().map(|(p, _)| Request { path: p, required: true }).collect();
+        let plan = Plan::compile(&layout, &reqs, None).unwrap();
+        let mut bytes = encode_value(&layout, &v, rng.gen()).unwrap();
+        bytes.truncate(cut.index(bytes.len() + 1).max(bytes.len().saturating_sub(64)));
+        for (i, b) in flips {
+            if !bytes.is_empty() {
+                let k = i.index(bytes.len());
+                bytes[k] ^= b;
+            }
+        }
+        let generic = decode_value(&layout, &bytes);
+        let mut slots = vec![0.0; plan.n_slots()];
+        let planned = plan.run(&bytes, &mut slots, &mut |_| {});
+        if generic.is_ok() {
+            prop_assert!(planned.is_ok(), "plan failed where the generic decoder did not: {:?}", planned);
+        }
+        if let Err(e) = planned {
+            prop_assert!(generic.is_err(), "plan failed ({}) where the generic decoder did not", e);
+        }
+    }
+
+    #[test]
     fn random_bytes_into_the_decoders(bytes in prop::collection::vec(any::<u8>(), 0..600)) {
         let odom = compile_text(msgdefs::ODOMETRY, &msgdefs::odometry_text()).unwrap();
         let objs = compile_text(msgdefs::OBJECT_ARRAY, &msgdefs::object_array_text()).unwrap();

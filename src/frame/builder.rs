@@ -224,7 +224,9 @@ impl FrameBuilder {
             return Err(FrameError::Empty);
         }
         let mut warnings = Vec::new();
-        if let Some(i) = (0..self.t.len()).find(|&i| !self.t[i].is_finite()) {
+        let finite = |b: &[f64]| b.iter().fold(true, |ok, v| ok & v.is_finite());
+        if !self.t.chunks(1024).all(finite) {
+            let i = self.t.iter().position(|v| !v.is_finite()).unwrap_or(0);
             return Err(FrameError::NonFinite {
                 column: schema::T.into(),
                 value: self.t[i],
@@ -243,7 +245,7 @@ impl FrameBuilder {
             }
         }
         let n = self.t.len();
-        let actor_major = (1..n).all(|i| self.actor_id[i - 1] <= self.actor_id[i]);
+        let (actor_major, _) = self.order();
         if !actor_major {
             // Time-major input (one message per time step, as bags store it) is normal: group
             // the rows by actor, keeping their order within each actor (a stable sort).
@@ -251,9 +253,7 @@ impl FrameBuilder {
             order.sort_by_key(|&i| self.actor_id[i]);
             self.permute(&order);
         }
-        let time_sorted =
-            (1..n).all(|i| self.actor_id[i - 1] != self.actor_id[i] || self.t[i - 1] <= self.t[i]);
-        if !time_sorted {
+        if !self.order().1 {
             let mut order: Vec<usize> = (0..n).collect();
             order.sort_by(|&a, &b| {
                 self.actor_id[a]
@@ -308,6 +308,19 @@ impl FrameBuilder {
         Ok((TrajectoryFrame::new(df)?, warnings))
     }
 
+    /// Whether the rows are grouped by ascending actor id, and whether time never goes back
+    /// within an actor: one branch-free pass over both columns (vectorised).
+    fn order(&self) -> (bool, bool) {
+        let (ids, t) = (&self.actor_id, &self.t);
+        let mut grouped = true;
+        let mut sorted = true;
+        for (i, w) in ids.windows(2).enumerate() {
+            grouped &= w[0] <= w[1];
+            sorted &= (w[0] != w[1]) | (t[i] <= t[i + 1]);
+        }
+        (grouped, sorted)
+    }
+
     fn permute(&mut self, order: &[usize]) {
         fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
             let out: Vec<T> = order.iter().map(|&i| v[i]).collect();
@@ -340,8 +353,11 @@ impl FrameBuilder {
     /// Drops rows that repeat (t, actor_id) with identical values; errors on disagreeing ones.
     fn merge_duplicates(&mut self) -> Result<usize, FrameError> {
         let n = self.t.len();
-        let has_dup =
-            (1..n).any(|i| self.actor_id[i] == self.actor_id[i - 1] && self.t[i] == self.t[i - 1]);
+        let has_dup = self
+            .actor_id
+            .windows(2)
+            .zip(self.t.windows(2))
+            .fold(false, |d, (i, t)| d | ((i[0] == i[1]) & (t[0] == t[1])));
         if !has_dup {
             return Ok(0);
         }
@@ -412,7 +428,11 @@ impl FrameBuilder {
             while end < n && self.actor_id[end] == self.actor_id[start] {
                 end += 1;
             }
-            self.derive_span(start, end);
+            // Most actors miss nothing (only the ego's accelerations, for a bag): skip them.
+            let missing = |m: &[bool]| m.iter().fold(false, |a, &b| a | b);
+            if missing(&self.missing_yaw[start..end]) || missing(&self.missing_acc[start..end]) {
+                self.derive_span(start, end);
+            }
             start = end;
         }
     }

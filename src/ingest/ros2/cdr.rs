@@ -107,6 +107,49 @@ impl<'a> Reader<'a> {
         self.take(n, "fixed-size fields")
     }
 
+    /// Position in the body, to [`Reader::rewind`] to.
+    #[inline(always)]
+    pub fn position(&self) -> usize {
+        self.pos
+    }
+
+    /// Goes back to a position taken by [`Reader::position`].
+    #[inline(always)]
+    pub fn rewind(&mut self, pos: usize) {
+        self.pos = pos.min(self.buf.len());
+    }
+
+    // The fast path: `None` instead of a described error (the caller rewinds and reads again
+    // with the checked methods to say what is wrong). The position is undefined after `None`.
+
+    /// The next `n` bytes.
+    #[inline(always)]
+    pub fn try_take(&mut self, n: usize) -> Option<&'a [u8]> {
+        let end = self.pos.checked_add(n)?;
+        let s = self.buf.get(self.pos..end)?;
+        self.pos = end;
+        Some(s)
+    }
+
+    /// Moves to the next multiple of `n` (a power of two).
+    #[inline(always)]
+    pub fn try_align(&mut self, n: usize) -> Option<()> {
+        let p = (self.pos + n - 1) & !(n - 1);
+        (p <= self.buf.len()).then(|| self.pos = p)
+    }
+
+    /// An aligned `u32`.
+    #[inline(always)]
+    pub fn try_u32(&mut self) -> Option<u32> {
+        self.try_align(4)?;
+        let b: [u8; 4] = self.try_take(4)?.try_into().ok()?;
+        Some(if self.le {
+            u32::from_le_bytes(b)
+        } else {
+            u32::from_be_bytes(b)
+        })
+    }
+
     /// Fails unless at most 3 padding bytes are left.
     pub fn finish(&self) -> Result<(), CdrError> {
         match self.left() {

@@ -185,10 +185,10 @@ impl ObjectsDecoder {
     }
 
     /// Decodes one message, calling `f(header stamp, object)` per object.
-    pub fn decode(
+    pub fn decode<F: FnMut(Option<i64>, &ObjectSample)>(
         &mut self,
         msg: &[u8],
-        f: &mut dyn FnMut(Option<i64>, &ObjectSample),
+        f: &mut F,
     ) -> Result<(), CdrError> {
         let (idx, opt) = (self.idx, self.opt);
         self.plan.run(msg, &mut self.slots, &mut |sl: &[f64]| {

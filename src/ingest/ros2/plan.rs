@@ -147,11 +147,11 @@ impl Plan {
 
     /// Decodes `msg` (header included) into `slots` (NaN where absent), calling `on_elem` after
     /// each element of the emitting sequence.
-    pub fn run(
+    pub fn run<F: FnMut(&[f64])>(
         &self,
         msg: &[u8],
         slots: &mut [f64],
-        on_elem: &mut dyn FnMut(&[f64]),
+        on_elem: &mut F,
     ) -> Result<(), CdrError> {
         slots.fill(f64::NAN);
         let mut r = Reader::new(msg)?;
@@ -355,84 +355,183 @@ fn read_count(r: &mut Reader<'_>, count: Count, min: usize) -> Result<usize, Cdr
     }
 }
 
-fn exec(
+/// [`read_count`] without the error: `None` when it would fail.
+#[inline(always)]
+fn try_count(r: &mut Reader<'_>, count: Count, min: usize) -> Option<usize> {
+    let n = match count {
+        Count::Fixed(n) => n as usize,
+        Count::Seq(bound) => {
+            let n = r.try_u32()? as usize;
+            if bound.is_some_and(|b| n > b as usize) {
+                return None;
+            }
+            n
+        }
+    };
+    (n.checked_mul(min.max(1))? <= r.left()).then_some(n)
+}
+
+/// Runs `ops`. Each op is first tried on a fast path that only says whether it worked; when it
+/// did not, the reader is rewound to the op's start and the op runs again on the checked path,
+/// which finds the same problem and describes it. Valid messages never take the checked path
+/// (except for the rare ops the fast path leaves to it: wide strings, arrays of strings, fixed
+/// arrays of primitives read element by element).
+fn exec<F: FnMut(&[f64])>(
     ops: &[Op],
     r: &mut Reader<'_>,
     slots: &mut [f64],
-    on_elem: &mut dyn FnMut(&[f64]),
+    on_elem: &mut F,
 ) -> Result<(), CdrError> {
     let mut i = 0;
     while i < ops.len() {
-        match &ops[i] {
-            Op::Block(variants) => {
-                let v = &variants[r.residue()];
-                let le = r.little_endian();
-                let block = r.take_block(v.len as usize)?;
-                let word = |off: u32| {
-                    let o = off as usize;
-                    block
-                        .get(o..o + 8)
-                        .and_then(|s| <[u8; 8]>::try_from(s).ok())
-                        .unwrap_or([0; 8])
-                };
-                if le {
-                    for &(off, slot) in &v.f64s {
-                        slots[slot as usize] = f64::from_le_bytes(word(off));
-                    }
-                } else {
-                    for &(off, slot) in &v.f64s {
-                        slots[slot as usize] = f64::from_be_bytes(word(off));
-                    }
+        let op = &ops[i];
+        if let Op::Structs {
+            count,
+            min_size,
+            body_len,
+            emit,
+            slots: (lo, hi),
+        } = op
+        {
+            let body = &ops[i + 1..i + 1 + *body_len as usize];
+            let at = r.position();
+            let n = match try_count(r, *count, *min_size) {
+                Some(n) => n,
+                None => {
+                    r.rewind(at);
+                    read_count(r, *count, *min_size)?
                 }
-                for &(off, prim, slot) in &v.taps {
-                    slots[slot as usize] = prim_at(block, off as usize, prim, le);
+            };
+            for _ in 0..n {
+                if *emit {
+                    slots[*lo as usize..*hi as usize].fill(f64::NAN);
+                }
+                exec(body, r, slots, on_elem)?;
+                if *emit {
+                    on_elem(slots);
                 }
             }
-            Op::PrimArray { prim, count, taps } => {
-                let n = read_count(r, *count, prim.size())?;
-                let mut done = 0usize;
+            i += 1 + *body_len as usize;
+            continue;
+        }
+        let at = r.position();
+        if fast_op(op, r, slots).is_none() {
+            r.rewind(at);
+            checked_op(op, r, slots)?;
+        }
+        i += 1;
+    }
+    Ok(())
+}
+
+/// One op other than `Structs` on the fast path: `None` (reader position then undefined) when
+/// the bytes do not fit or the op is one it leaves to [`checked_op`].
+#[inline(always)]
+fn fast_op(op: &Op, r: &mut Reader<'_>, slots: &mut [f64]) -> Option<()> {
+    match op {
+        Op::Block(variants) => {
+            let v = &variants[r.residue()];
+            let le = r.little_endian();
+            let block = r.try_take(v.len as usize)?;
+            store_block(v, block, le, slots);
+        }
+        Op::Str {
+            wide: false,
+            count: None,
+        } => {
+            let n = r.try_u32()? as usize;
+            if n > 0 && r.try_take(n)?.last() != Some(&0) {
+                return None;
+            }
+        }
+        Op::PrimArray {
+            prim,
+            count: count @ Count::Seq(_),
+            taps,
+        } => {
+            let size = prim.size();
+            let n = try_count(r, *count, size)?;
+            if n > 0 {
+                r.try_align(size)?;
+                let body = r.try_take(n * size)?;
+                let le = r.little_endian();
                 for &(idx, s) in taps {
                     let idx = idx as usize;
                     if idx >= n {
                         break;
                     }
-                    r.skip_prims(*prim, idx - done)?;
-                    slots[s as usize] = r.prim_f64(*prim)?;
-                    done = idx + 1;
+                    slots[s as usize] = prim_at(body, idx * size, *prim, le);
                 }
-                r.skip_prims(*prim, n - done)?;
-            }
-            Op::Str { wide, count } => {
-                let n = match count {
-                    None => 1,
-                    Some(c) => read_count(r, *c, 4)?,
-                };
-                for _ in 0..n {
-                    r.skip_str(*wide)?;
-                }
-            }
-            Op::Structs {
-                count,
-                min_size,
-                body_len,
-                emit,
-                slots: (lo, hi),
-            } => {
-                let body = &ops[i + 1..i + 1 + *body_len as usize];
-                let n = read_count(r, *count, *min_size)?;
-                for _ in 0..n {
-                    if *emit {
-                        slots[*lo as usize..*hi as usize].fill(f64::NAN);
-                    }
-                    exec(body, r, slots, on_elem)?;
-                    if *emit {
-                        on_elem(slots);
-                    }
-                }
-                i += *body_len as usize;
             }
         }
-        i += 1;
+        _ => return None,
+    }
+    Some(())
+}
+
+/// The wanted fields of a block whose bytes were taken.
+#[inline(always)]
+fn store_block(v: &BlockVariant, block: &[u8], le: bool, slots: &mut [f64]) {
+    let word = |off: u32| {
+        let o = off as usize;
+        block
+            .get(o..o + 8)
+            .and_then(|s| <[u8; 8]>::try_from(s).ok())
+            .unwrap_or([0; 8])
+    };
+    if le {
+        for &(off, slot) in &v.f64s {
+            slots[slot as usize] = f64::from_le_bytes(word(off));
+        }
+    } else {
+        for &(off, slot) in &v.f64s {
+            slots[slot as usize] = f64::from_be_bytes(word(off));
+        }
+    }
+    for &(off, prim, slot) in &v.taps {
+        slots[slot as usize] = prim_at(block, off as usize, prim, le);
+    }
+}
+
+/// One op other than `Structs`, every length and alignment checked and described on failure.
+#[cold]
+fn checked_op(op: &Op, r: &mut Reader<'_>, slots: &mut [f64]) -> Result<(), CdrError> {
+    match op {
+        Op::Block(variants) => {
+            let v = &variants[r.residue()];
+            let le = r.little_endian();
+            let block = r.take_block(v.len as usize)?;
+            store_block(v, block, le, slots);
+        }
+        Op::PrimArray { prim, count, taps } => {
+            let n = read_count(r, *count, prim.size())?;
+            let mut done = 0usize;
+            for &(idx, s) in taps {
+                let idx = idx as usize;
+                if idx >= n {
+                    break;
+                }
+                r.skip_prims(*prim, idx - done)?;
+                slots[s as usize] = r.prim_f64(*prim)?;
+                done = idx + 1;
+            }
+            r.skip_prims(*prim, n - done)?;
+        }
+        Op::Str { wide, count } => {
+            let n = match count {
+                None => 1,
+                Some(c) => read_count(r, *c, 4)?,
+            };
+            for _ in 0..n {
+                r.skip_str(*wide)?;
+            }
+        }
+        Op::Structs { .. } => {
+            return Err(CdrError::Invalid {
+                offset: r.offset(),
+                what: "internal: a message sequence outside the plan's loop".into(),
+            })
+        }
     }
     Ok(())
 }
