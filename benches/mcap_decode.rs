@@ -18,6 +18,10 @@ use mlcp_audit::ingest::ros2::synth::synthetic_frame;
 use mlcp_audit::ingest::ReadOptions;
 use std::time::Duration;
 
+// The binary's allocator (src/main.rs), so that the bench measures what the tool does.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 const OBJECTS: u64 = 72_000 * 8;
 
 fn bench(c: &mut Criterion) {

@@ -16,6 +16,10 @@ use mlcp_audit::ingest::ReadOptions;
 use std::path::Path;
 use std::time::Instant;
 
+// The binary's allocator (src/main.rs).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> anyhow::Result<()> {
     // `RUST_LOG=debug` prints the reader's phase timings.
     env_logger::init();

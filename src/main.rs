@@ -5,6 +5,12 @@ use clap::Parser;
 use mlcp_audit::cli::Cli;
 use mlcp_audit::commands::{dispatch, Ctx};
 
+// mimalloc keeps freed memory for reuse and commits it in large steps: reading a bag touches
+// ~140 MB of fresh memory, and with the system allocator a quarter of the read went to page
+// faults (README, performance). Polars recommends a non-system allocator for the same reason.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     let cli = Cli::parse();
     let ctx = Ctx::from_cli(&cli);

@@ -9,11 +9,10 @@
 //! read. The crate still reads the summary, the top-level records and, in the sequential
 //! fallback, everything; its error types name what is wrong here too ([`explain`]).
 
-use super::container::{explain, feed, mcap_err, reader_options};
+use super::container::{explain, mcap_err};
 use super::part::{Decoders, MsgError, Part};
 use crate::ingest::IngestErrorKind;
 use mcap::records::Record;
-use mcap::sans_io::{LinearReadEvent, LinearReader};
 use mcap::McapError;
 use std::io::Read;
 
@@ -209,34 +208,87 @@ pub struct TopLevel {
     pub records: Vec<Record<'static>>,
 }
 
-/// One pass of the linear reader over the top-level records, chunks not opened: CRCs of the
-/// data and summary sections and record lengths are checked. `None` when a message lies
-/// outside the chunks.
+/// One walk over the top-level records, read in place from the mapped file (chunks not
+/// opened): record lengths are checked against the file, the data section's and the summary
+/// section's CRCs against what `DataEnd` and `Footer` store (when they store one). `None` when
+/// a message lies outside the chunks. (The `mcap` crate's linear reader copies the whole file
+/// into its own zeroed buffer to do this: two passes over the file more than the CRCs need.)
 pub fn top_level_pass(data: &[u8]) -> Result<Option<TopLevel>, IngestErrorKind> {
-    let mut reader = LinearReader::new_with_options(reader_options(data).with_emit_chunks(true));
+    const OP_FOOTER: u8 = 0x02;
+    const OP_DATA_END: u8 = 0x0F;
+    let len = data.len();
+    let bad = |e: McapError, at: usize| explain(&e, at, len);
+    let magic = mcap::MAGIC.len();
+    if len < 2 * magic {
+        return Err(bad(McapError::UnexpectedEof, len));
+    }
+    let end = len - magic;
     let mut top = TopLevel {
         chunks: Vec::new(),
         records: Vec::new(),
     };
-    let mut fed = 0usize;
-    while let Some(ev) = reader.next_event() {
-        match ev.map_err(|e| explain(&e, fed, data.len()))? {
-            LinearReadEvent::ReadRequest(n) => feed(&mut reader, data, &mut fed, n),
-            LinearReadEvent::Record { data: body, opcode } => match opcode {
-                OP_MESSAGE => return Ok(None),
-                // The reader asks for exactly the bytes it needs, so a chunk record ends where
-                // the feeding stopped.
-                OP_CHUNK => top.chunks.push((fed.saturating_sub(body.len() + 9), fed)),
-                OP_SCHEMA | OP_CHANNEL | OP_METADATA => {
-                    let rec = mcap::parse_record(opcode, body)
-                        .map_err(|e| explain(&e, fed, data.len()))?;
-                    top.records.push(rec.into_owned());
-                }
-                _ => {}
-            },
+    let mut p = magic;
+    // Where the summary section starts (the byte after `DataEnd`), once it was met.
+    let mut summary_from: Option<usize> = None;
+    loop {
+        let mut f = Fields(data.get(p..end).unwrap_or(&[]));
+        let Some(&[op]) = f.take(1) else {
+            return Err(bad(McapError::UnexpectedEof, p));
+        };
+        let Some(n) = f.u64() else {
+            return Err(bad(McapError::UnexpectedEof, p));
+        };
+        if n > len as u64 {
+            return Err(bad(McapError::RecordTooLarge { opcode: op, len: n }, p));
         }
+        let Some(body) = f.take(n as usize) else {
+            return Err(bad(McapError::UnexpectedEof, p));
+        };
+        let next = p + 9 + body.len();
+        let crc_at = |k: usize| {
+            body.get(k..k + 4)
+                .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        };
+        match op {
+            OP_MESSAGE if summary_from.is_none() => return Ok(None),
+            OP_CHUNK if summary_from.is_none() => top.chunks.push((p, next)),
+            OP_SCHEMA | OP_CHANNEL | OP_METADATA if summary_from.is_none() => {
+                let rec = mcap::parse_record(op, body).map_err(|e| bad(e, p))?;
+                top.records.push(rec.into_owned());
+            }
+            OP_DATA_END if summary_from.is_none() => {
+                let saved = crc_at(0).ok_or_else(|| bad(McapError::UnexpectedEoc, p))?;
+                if saved != 0 {
+                    let calculated = crc32fast::hash(&data[..p]);
+                    if calculated != saved {
+                        return Err(bad(McapError::BadDataCrc { saved, calculated }, p));
+                    }
+                }
+                summary_from = Some(next);
+            }
+            OP_FOOTER => {
+                // summary_start, summary_offset_start, summary_crc: the CRC covers the summary
+                // section up to and including summary_offset_start.
+                let saved = crc_at(16).ok_or_else(|| bad(McapError::UnexpectedEoc, p))?;
+                if saved != 0 {
+                    let from = summary_from.unwrap_or(p);
+                    let calculated = crc32fast::hash(&data[from..p + 9 + 16]);
+                    if calculated != saved {
+                        return Err(bad(McapError::BadSummaryCrc { saved, calculated }, p));
+                    }
+                }
+                if next != end {
+                    return Err(mcap_err(format!(
+                        "{} bytes between the footer and the end magic: the file is corrupt",
+                        end - next
+                    )));
+                }
+                return Ok(Some(top));
+            }
+            _ => {}
+        }
+        p = next;
     }
-    Ok(Some(top))
 }
 
 #[cfg(test)]
@@ -401,6 +453,56 @@ mod tests {
             assert!(msg.contains("bad.mcap"), "{msg}");
             assert!(msg.contains("topic /odom, message #250 "), "{msg}");
         }
+    }
+
+    /// (opcode offset, body offset, body length) of the top-level records.
+    fn top_records(d: &[u8]) -> Vec<(u8, usize, usize)> {
+        let (mut p, mut out) = (8usize, Vec::new());
+        while p + 9 <= d.len() - 8 {
+            let len = u64::from_le_bytes(d[p + 1..p + 9].try_into().unwrap()) as usize;
+            out.push((d[p], p + 9, len));
+            p += 9 + len;
+        }
+        out
+    }
+
+    #[test]
+    fn data_and_summary_crcs_are_checked() {
+        let d0 = bag(16 << 10);
+        let recs = top_records(&d0);
+        let body_of = |op: u8| recs.iter().find(|r| r.0 == op).unwrap().1;
+        // A byte of a metadata record (data section, outside any chunk): only the data CRC
+        // covers it.
+        let meta = body_of(0x0C);
+        let mut d = d0.clone();
+        d[meta + 6] ^= 0x01;
+        let msg = read_bytes(Path::new("bad.mcap"), &d, &ReadOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("data section CRC mismatch"), "{msg}");
+        // The footer's summary CRC.
+        let footer = body_of(0x02);
+        let mut d = d0.clone();
+        d[footer + 16] ^= 0x01;
+        let msg = read_bytes(Path::new("bad.mcap"), &d, &ReadOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("summary section CRC mismatch"), "{msg}");
+        // Zero CRCs mean "not computed": accepted.
+        let mut d = d0.clone();
+        let data_end = body_of(0x0F);
+        d[data_end..data_end + 4].fill(0);
+        d[footer + 16..footer + 20].fill(0);
+        assert!(read_bytes(Path::new("ok.mcap"), &d, &ReadOptions::default()).is_ok());
+    }
+
+    #[test]
+    fn bytes_after_the_footer_are_reported() {
+        let mut d = bag(16 << 10);
+        let at = d.len() - 8;
+        d.splice(at..at, [0u8; 5]);
+        let e = read_bytes(Path::new("bad.mcap"), &d, &ReadOptions::default()).unwrap_err();
+        assert!(matches!(e.kind, IngestErrorKind::Mcap(_)), "{e}");
     }
 
     #[test]

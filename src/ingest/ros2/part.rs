@@ -19,11 +19,23 @@ pub struct EgoRow {
     pub s: OdomSample,
 }
 
-/// One object sample: absolute time (ns); x, y, yaw, vx, vy, ax, ay (NaN: absent), length, width.
+/// One object sample: absolute time (ns); x, y, yaw, vx, vy, ax, ay (NaN: absent). Its size is
+/// kept per run of samples ([`Sizes`]): objects rarely change it.
 #[derive(Clone, Copy, Debug)]
 pub struct ObjRow {
     pub ns: i64,
-    pub v: [f64; 9],
+    pub v: [f64; 7],
+}
+
+/// An object's (length, width) by run: `(first row, length, width)`, rows ascending.
+pub type Sizes = Vec<(usize, f64, f64)>;
+
+/// The samples of one object in one run of messages.
+#[derive(Debug, Default)]
+pub struct ObjRows {
+    pub id: u32,
+    pub rows: Vec<ObjRow>,
+    pub sizes: Sizes,
 }
 
 /// Hashes actor ids (u32) with one multiplication.
@@ -68,7 +80,7 @@ pub struct MsgError {
 #[derive(Debug)]
 pub struct Part {
     pub ego: Vec<EgoRow>,
-    pub actors: Vec<(u32, Vec<ObjRow>)>,
+    pub actors: Vec<ObjRows>,
     index: IdMap,
     /// Actor index of the object at each position of the previous array (arrays usually list
     /// the same objects in the same order, which saves the hash lookup).
@@ -124,7 +136,7 @@ impl Part {
         let most = self
             .actors
             .iter()
-            .map(|a| a.1.len())
+            .map(|a| a.rows.len())
             .chain(std::iter::once(self.ego.len()))
             .max()
             .unwrap_or(0);
@@ -193,14 +205,18 @@ impl Part {
     #[inline]
     fn actor(&mut self, pos: usize, id: u32) -> usize {
         if let Some(&k) = self.recent.get(pos) {
-            if self.actors[k].0 == id {
+            if self.actors[k].id == id {
                 return k;
             }
         }
         let next = self.actors.len();
         let k = *self.index.entry(id).or_insert(next);
         if k == next {
-            self.actors.push((id, Vec::with_capacity(self.hint)));
+            self.actors.push(ObjRows {
+                id,
+                rows: Vec::with_capacity(self.hint),
+                sizes: Vec::new(),
+            });
         }
         if pos < self.recent.len() {
             self.recent[pos] = k;
@@ -221,7 +237,11 @@ impl Part {
         self.default_id_taken |= id == DEFAULT_EGO_ID;
         let k = self.actor(pos, o.id);
         let nan_if_inf = |v: f64| if v.is_finite() { v } else { f64::NAN };
-        self.actors[k].1.push(ObjRow {
+        let a = &mut self.actors[k];
+        if a.sizes.last().is_none_or(|s| (s.1, s.2) != (length, width)) {
+            a.sizes.push((a.rows.len(), length, width));
+        }
+        a.rows.push(ObjRow {
             ns,
             v: [
                 o.x,
@@ -231,8 +251,6 @@ impl Part {
                 o.vy,
                 nan_if_inf(o.ax),
                 nan_if_inf(o.ay),
-                length,
-                width,
             ],
         });
         self.n_rows += 1;
@@ -306,7 +324,7 @@ struct Segment {
     id: u64,
     role: Role,
     ego: Vec<Vec<EgoRow>>,
-    objs: Vec<Vec<ObjRow>>,
+    objs: Vec<(Vec<ObjRow>, Sizes)>,
     len: usize,
 }
 
@@ -326,7 +344,7 @@ pub fn merge(parts: &mut [Part], ego: EgoIdentity, t0: i64) -> Option<Columns> {
     use rayon::prelude::*;
     let mut ids: Vec<u32> = parts
         .iter()
-        .flat_map(|p| p.actors.iter().map(|a| a.0))
+        .flat_map(|p| p.actors.iter().map(|a| a.id))
         .collect();
     ids.sort_unstable();
     ids.dedup();
@@ -348,8 +366,9 @@ pub fn merge(parts: &mut [Part], ego: EgoIdentity, t0: i64) -> Option<Columns> {
                     s.len += p.ego.len();
                     s.ego.push(std::mem::take(&mut p.ego));
                 } else if let Some(&k) = p.index.get(&(id as u32)) {
-                    s.len += p.actors[k].1.len();
-                    s.objs.push(std::mem::take(&mut p.actors[k].1));
+                    let a = std::mem::take(&mut p.actors[k]);
+                    s.len += a.rows.len();
+                    s.objs.push((a.rows, a.sizes));
                 }
             }
             s
@@ -441,15 +460,20 @@ fn fill(s: Segment, o: Out<'_>, ego: EgoIdentity, secs: &dyn Fn(i64) -> f64) {
         o.f[8][at..end].fill(ego.width);
         at = end;
     }
-    for rows in s.objs {
+    for (rows, sizes) in s.objs {
         let end = at + rows.len();
         for (d, r) in o.t[at..end].iter_mut().zip(rows.iter()) {
             *d = secs(r.ns);
         }
-        for c in 0..9 {
+        for c in 0..7 {
             for (d, r) in o.f[c][at..end].iter_mut().zip(rows.iter()) {
                 *d = r.v[c];
             }
+        }
+        for (k, &(from, length, width)) in sizes.iter().enumerate() {
+            let to = sizes.get(k + 1).map_or(rows.len(), |s| s.0);
+            o.f[7][at + from..at + to].fill(length);
+            o.f[8][at + from..at + to].fill(width);
         }
         at = end;
     }
