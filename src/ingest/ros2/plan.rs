@@ -29,6 +29,11 @@ struct BlockVariant {
     /// (offset from the block start, slot) of the `float64` fields: the common case, read in a
     /// loop without a type dispatch.
     f64s: Vec<(u32, u32)>,
+    /// The same for `uint32`, `int32` and the one-byte types (ids, stamps, enums), which are
+    /// common too.
+    u32s: Vec<(u32, u32)>,
+    i32s: Vec<(u32, u32)>,
+    u8s: Vec<(u32, u32)>,
     /// (offset from the block start, type, slot) of the other wanted fields.
     taps: Vec<(u32, Prim, u32)>,
 }
@@ -195,10 +200,14 @@ impl Builder<'_> {
                 for &(idx, slot) in &it.taps {
                     if idx < it.n {
                         let off = (pos + u64::from(idx) * size - r as u64) as u32;
-                        if it.prim == Prim::F64 {
-                            v.f64s.push((off, slot));
-                        } else {
-                            v.taps.push((off, it.prim, slot));
+                        match it.prim {
+                            Prim::F64 => v.f64s.push((off, slot)),
+                            Prim::U32 => v.u32s.push((off, slot)),
+                            Prim::I32 => v.i32s.push((off, slot)),
+                            Prim::U8 | Prim::Bool | Prim::Byte | Prim::Char => {
+                                v.u8s.push((off, slot))
+                            }
+                            p => v.taps.push((off, p, slot)),
                         }
                     }
                 }
@@ -383,39 +392,45 @@ fn exec<F: FnMut(&[f64])>(
     on_elem: &mut F,
 ) -> Result<(), CdrError> {
     let mut i = 0;
-    while i < ops.len() {
-        let op = &ops[i];
-        if let Op::Structs {
-            count,
-            min_size,
-            body_len,
-            emit,
-            slots: (lo, hi),
-        } = op
-        {
-            let body = &ops[i + 1..i + 1 + *body_len as usize];
-            let at = r.position();
-            let n = match try_count(r, *count, *min_size) {
-                Some(n) => n,
-                None => {
-                    r.rewind(at);
-                    read_count(r, *count, *min_size)?
-                }
-            };
-            for _ in 0..n {
-                if *emit {
-                    slots[*lo as usize..*hi as usize].fill(f64::NAN);
-                }
-                exec(body, r, slots, on_elem)?;
-                if *emit {
-                    on_elem(slots);
-                }
-            }
-            i += 1 + *body_len as usize;
-            continue;
-        }
+    while let Some(op) = ops.get(i) {
         let at = r.position();
-        if fast_op(op, r, slots).is_none() {
+        let fast = match op {
+            Op::Structs {
+                count,
+                min_size,
+                body_len,
+                emit,
+                slots: (lo, hi),
+            } => {
+                let body = &ops[i + 1..i + 1 + *body_len as usize];
+                let n = match try_count(r, *count, *min_size) {
+                    Some(n) => n,
+                    None => {
+                        r.rewind(at);
+                        read_count(r, *count, *min_size)?
+                    }
+                };
+                for _ in 0..n {
+                    if *emit {
+                        slots[*lo as usize..*hi as usize].fill(f64::NAN);
+                    }
+                    exec(body, r, slots, on_elem)?;
+                    if *emit {
+                        on_elem(slots);
+                    }
+                }
+                i += 1 + *body_len as usize;
+                continue;
+            }
+            Op::Block(variants) => {
+                let v = &variants[r.residue()];
+                let le = r.little_endian();
+                r.try_take(v.len as usize)
+                    .map(|block| store_block(v, block, le, slots))
+            }
+            op => fast_op(op, r, slots),
+        };
+        if fast.is_none() {
             r.rewind(at);
             checked_op(op, r, slots)?;
         }
@@ -429,12 +444,6 @@ fn exec<F: FnMut(&[f64])>(
 #[inline(always)]
 fn fast_op(op: &Op, r: &mut Reader<'_>, slots: &mut [f64]) -> Option<()> {
     match op {
-        Op::Block(variants) => {
-            let v = &variants[r.residue()];
-            let le = r.little_endian();
-            let block = r.try_take(v.len as usize)?;
-            store_block(v, block, le, slots);
-        }
         Op::Str {
             wide: false,
             count: None,
@@ -479,14 +488,36 @@ fn store_block(v: &BlockVariant, block: &[u8], le: bool, slots: &mut [f64]) {
             .and_then(|s| <[u8; 8]>::try_from(s).ok())
             .unwrap_or([0; 8])
     };
+    let half = |off: u32| {
+        let o = off as usize;
+        block
+            .get(o..o + 4)
+            .and_then(|s| <[u8; 4]>::try_from(s).ok())
+            .unwrap_or([0; 4])
+    };
     if le {
         for &(off, slot) in &v.f64s {
             slots[slot as usize] = f64::from_le_bytes(word(off));
+        }
+        for &(off, slot) in &v.u32s {
+            slots[slot as usize] = f64::from(u32::from_le_bytes(half(off)));
+        }
+        for &(off, slot) in &v.i32s {
+            slots[slot as usize] = f64::from(i32::from_le_bytes(half(off)));
         }
     } else {
         for &(off, slot) in &v.f64s {
             slots[slot as usize] = f64::from_be_bytes(word(off));
         }
+        for &(off, slot) in &v.u32s {
+            slots[slot as usize] = f64::from(u32::from_be_bytes(half(off)));
+        }
+        for &(off, slot) in &v.i32s {
+            slots[slot as usize] = f64::from(i32::from_be_bytes(half(off)));
+        }
+    }
+    for &(off, slot) in &v.u8s {
+        slots[slot as usize] = f64::from(block.get(off as usize).copied().unwrap_or(0));
     }
     for &(off, prim, slot) in &v.taps {
         slots[slot as usize] = prim_at(block, off as usize, prim, le);
