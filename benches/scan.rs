@@ -22,6 +22,10 @@ use mlcp_audit::scan::scripted::{frame, pace_pack};
 use mlcp_audit::scan::{scan_frame, MlcpScorer, ScanSettings, TtcRule};
 use std::time::Duration;
 
+// The binary's allocator (src/main.rs), so that the bench measures what the tool does.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn model() -> Mlcp {
     let p = default_model_path();
     match Mlcp::load(&p) {
