@@ -22,9 +22,7 @@ pub const CLASSIFICATION_CAR: u8 = 6;
 /// Yaw (rotation about z) of a quaternion.
 #[inline]
 pub fn yaw_of(x: f64, y: f64, z: f64, w: f64) -> f64 {
-    // libm's (fdlibm's) atan2, within an ulp of std's and about a third faster: it runs once
-    // per decoded sample.
-    libm::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
 }
 
 /// `header.stamp` in ns since the epoch, `None` when zero (unset).
