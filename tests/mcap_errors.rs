@@ -149,7 +149,16 @@ fn chunk_whose_uncompressed_size_is_wrong() {
             let size = u64::from_le_bytes(d[body + 16..body + 24].try_into().unwrap());
             let claim = (size as i64 + delta) as u64;
             d[body + 16..body + 24].copy_from_slice(&claim.to_le_bytes());
-            expect_mcap(&d, "does not decompress");
+            // Too small a claim: the claimed bytes are read and fail the CRC; too large: fewer
+            // bytes come out than claimed.
+            expect_mcap(
+                &d,
+                if delta < 0 {
+                    "CRC"
+                } else {
+                    "does not decompress"
+                },
+            );
         }
     }
 }

@@ -290,7 +290,7 @@ proptest! {
                                                          cut in any::<prop::sample::Index>(),
                                                          flips in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..3)) {
         // The plan's fast path only says "no" and its checked path says why: a damaged message
-        // the generic decoder accepts must decode through the plan with the same values, and one
+        // the generic decoder accepts must decode through the plan too, and one
         // the plan rejects must be rejected by the generic decoder too (which is stricter: it
         // also checks UTF-8).
         let layout = compile(&build_schema(&specs, &consts)).unwrap();

@@ -76,6 +76,60 @@ fn round_trip(opts: &WriteOptions) {
 }
 
 #[test]
+fn object_sizes_that_change_come_back_row_by_row() {
+    // The reader keeps an object's size per run of samples: changes within a chunk, at chunk
+    // boundaries (small chunks), every row for one actor, and never for the others.
+    use polars::prelude::*;
+    let frame = synthetic_frame(6.0, 20.0, 4, 11).unwrap();
+    let df = frame.df();
+    let ids: Vec<u64> = df
+        .column("actor_id")
+        .unwrap()
+        .u64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    let t: Vec<f64> = df
+        .column("t")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    let ego = frame.ego_id().unwrap();
+    let (mut length, mut width): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+    for (i, (&id, &t)) in ids.iter().zip(&t).enumerate() {
+        let (l, w) = match id {
+            _ if id == ego => (4.7, 1.9),
+            1 => (4.0 + (t / 0.7).floor() * 0.25, 1.8),
+            2 => (
+                if i % 2 == 0 { 4.5 } else { 12.0 },
+                if i % 3 == 0 { 2.5 } else { 1.7 },
+            ),
+            _ => (4.4, 1.8),
+        };
+        length.push(l);
+        width.push(w);
+    }
+    let mut df = df.clone();
+    df.with_column(Column::new("length".into(), length))
+        .unwrap();
+    df.with_column(Column::new("width".into(), width)).unwrap();
+    let frame = TrajectoryFrame::new(df).unwrap();
+    for chunk_size in [1500, 1 << 20] {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sizes.mcap");
+        let opts = WriteOptions {
+            chunk_size,
+            ..Default::default()
+        };
+        mcap::write(&frame, &path, &opts).unwrap();
+        let log = read_log(&path, &ReadOptions::default()).unwrap();
+        assert_same(&frame, &log.frame);
+    }
+}
+
+#[test]
 fn round_trip_zstd() {
     round_trip(&WriteOptions::default());
 }

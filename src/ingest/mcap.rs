@@ -2,14 +2,15 @@
 //! written from it ([`write`], in [`super::ros2::bag_writer`]).
 //!
 //! Reading memory-maps the file. When the summary lists the channels and every message is in a
-//! chunk (as rosbag2 and our writer store bags), one pass of the `mcap` crate's sans-I/O linear
-//! reader over the top-level records checks the data and summary CRCs and record lengths and
-//! finds the chunks, which are then decompressed (zstd, lz4) and decoded in parallel on the rayon
-//! pool, each into its own run of samples ([`super::ros2::chunks`], [`super::ros2::part`]); the
-//! runs are merged in file order, so the result is the same as one sequential pass. Otherwise
-//! (no summary, messages outside chunks) the file is read in one sequential pass, chunks
-//! decompressed as they come. Either way chunk CRCs are checked and no record longer than the
-//! file is accepted. Topics are picked by schema name:
+//! chunk (as rosbag2 and our writer store bags), one walk over the top-level records, in place in
+//! the mapped file, checks the data and summary CRCs and record lengths and finds the chunks,
+//! which are then decompressed (zstd, lz4) and decoded in parallel on the rayon pool, each into
+//! its own run of samples ([`super::ros2::chunks`], [`super::ros2::part`]); the runs are merged
+//! in file order, so the frame is the same as one sequential pass gives. Otherwise (no summary,
+//! messages outside chunks) the `mcap` crate's sans-I/O linear reader reads the file in one
+//! sequential pass, chunks decompressed as they come. Either way chunk CRCs are checked (on the
+//! parallel path before a chunk's messages are decoded) and no record longer than the file is
+//! accepted. Topics are picked by schema name:
 //! `nav_msgs/msg/Odometry` is the ego, `derived_object_msgs/msg/ObjectArray` the others
 //! ([`ReadOptions::ego_topic`] / [`ReadOptions::objects_topic`] override). Each picked topic's
 //! schema text is parsed and compiled, and its messages are decoded by a field-extraction
@@ -178,7 +179,7 @@ impl<'o> State<'o> {
 
     /// The parallel pass. Channels come from the summary; the chunks found by the container
     /// precheck are decompressed and decoded on the rayon pool, each into its own [`Part`],
-    /// while one pass of the linear reader over the top-level records (chunks not opened) checks
+    /// while one walk over the top-level records (chunks not opened, [`top_level_pass`]) checks
     /// the data and summary CRCs and record lengths and confirms the chunk list. Returns `false`
     /// (nothing kept) when the file needs the sequential pass instead: a message outside any
     /// chunk, a channel or schema the summary lacks, or chunk lists that disagree.

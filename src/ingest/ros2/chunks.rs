@@ -6,8 +6,12 @@
 //! This is the hot path of reading a bag, so it does not go through the `mcap` crate's
 //! streaming reader: that one copies each compressed chunk into its own buffer, decompresses in
 //! 64 KiB steps and parses every record header generically, which cost about a quarter of the
-//! read. The crate still reads the summary, the top-level records and, in the sequential
-//! fallback, everything; its error types name what is wrong here too ([`explain`]).
+//! read. [`top_level_pass`] walks the top-level records in place for the same reason. The crate
+//! still reads the summary, parses the schema, channel and metadata records and, in the
+//! sequential fallback, reads everything; its error types name what is wrong here too
+//! ([`explain`]). One difference from the sequential path: here a chunk's CRC is checked before
+//! its messages are decoded, so a corrupt chunk is reported as corrupt rather than as the first
+//! message that fails to decode.
 
 use super::container::{explain, mcap_err};
 use super::part::{Decoders, MsgError, Part};
@@ -94,9 +98,11 @@ impl Worker {
     }
 
     /// Decompresses and decodes one chunk record (opcode, length and body; `at` is its offset in
-    /// the file, `known` the channel ids the summary lists, sorted). The chunk's uncompressed
-    /// size was checked against what it stores before ([`super::container::precheck_chunks`]),
-    /// so the buffer it sizes is bounded by the file.
+    /// the file, `known` the channel ids the summary lists, sorted). The chunk CRC is checked
+    /// before any message is decoded. The buffer is sized up front from the chunk's claimed
+    /// uncompressed size only when that claim is a plausible ratio of what it stores
+    /// ([`UPFRONT_RATIO`]); otherwise, and whenever the one-call decompression fails, the chunk is
+    /// decompressed as a stream whose buffer grows only with real output, at most to the claim.
     pub fn chunk(&mut self, rec: &[u8], at: usize, known: &[u16]) -> Result<Part, ChunkErr> {
         let bad = |e: McapError| ChunkErr::Kind(explain(&e, at, self.file_len));
         let cut = || {
@@ -112,28 +118,43 @@ impl Worker {
         let compression = f.bytes(false).ok_or_else(cut)?;
         let stored = f.bytes(true).ok_or_else(cut)?;
         let size = usize::try_from(size).map_err(|_| bad(McapError::ChunkTooLarge(size)))?;
+        let undecodable = |e: std::io::Error| bad(McapError::DecompressionError(e.to_string()));
+        let plausible = size <= stored.len().saturating_mul(UPFRONT_RATIO).max(1 << 20);
         let records: &[u8] = match compression {
             b"" => stored,
             b"zstd" => {
-                let z = match &mut self.zstd {
-                    Some(z) => z,
-                    None => self.zstd.insert(
-                        zstd::bulk::Decompressor::new()
-                            .map_err(|e| bad(McapError::DecompressionError(e.to_string())))?,
-                    ),
-                };
                 self.buf.clear();
-                self.buf.reserve(size);
-                z.decompress_to_buffer(stored, &mut self.buf)
-                    .map_err(|e| bad(McapError::DecompressionError(e.to_string())))?;
+                let mut done = false;
+                if plausible {
+                    let z = match &mut self.zstd {
+                        Some(z) => z,
+                        None => self
+                            .zstd
+                            .insert(zstd::bulk::Decompressor::new().map_err(undecodable)?),
+                    };
+                    // A reservation the system refuses goes to the stream too.
+                    done = self.buf.try_reserve(size).is_ok()
+                        && z.decompress_to_buffer(stored, &mut self.buf).is_ok();
+                }
+                if !done {
+                    // As the `mcap` crate reads a chunk: frame after frame until the claimed
+                    // size is out, bytes after that ignored.
+                    self.buf.clear();
+                    zstd::stream::read::Decoder::with_buffer(stored)
+                        .and_then(|d| read_at_most(d, size, &mut self.buf))
+                        .map_err(undecodable)?;
+                }
                 &self.buf
             }
             b"lz4" => {
                 self.buf.clear();
-                self.buf.reserve(size);
+                if plausible {
+                    // Only a hint: refused, the buffer grows with the output instead.
+                    let _ = self.buf.try_reserve(size);
+                }
                 lz4::Decoder::new(stored)
-                    .and_then(|d| d.take(size as u64 + 1).read_to_end(&mut self.buf))
-                    .map_err(|e| bad(McapError::DecompressionError(e.to_string())))?;
+                    .and_then(|d| read_at_most(d, size, &mut self.buf))
+                    .map_err(undecodable)?;
                 &self.buf
             }
             other => {
@@ -156,18 +177,37 @@ impl Worker {
                 }));
             }
         }
-        let part = decode_records(records, known, &mut self.dec, self.hint, &bad)?;
+        let part = decode_records(
+            records,
+            known,
+            &mut self.dec,
+            self.hint,
+            self.file_len,
+            &bad,
+        )?;
         self.hint = part.largest_actor();
         Ok(part)
     }
 }
 
-/// Decodes the records of one decompressed chunk into a [`Part`].
+/// Largest uncompressed-to-stored ratio (beyond 1 MiB) for which a chunk's buffer is sized
+/// from its claimed size before decompressing. Real chunks compress 3-10x; a higher claim is
+/// decompressed as a stream, so an untrusted size field cannot make us allocate it up front.
+pub const UPFRONT_RATIO: usize = 64;
+
+/// Reads up to `limit` bytes of `r` into `out`, growing it only as data arrives.
+fn read_at_most(r: impl Read, limit: usize, out: &mut Vec<u8>) -> std::io::Result<usize> {
+    r.take(limit as u64).read_to_end(out)
+}
+
+/// Decodes the records of one decompressed chunk into a [`Part`]. No record may be longer than
+/// the file (as the `mcap` crate's reader has it on the sequential path).
 fn decode_records(
     mut rest: &[u8],
     known: &[u16],
     dec: &mut Decoders,
     hint: usize,
+    file_len: usize,
     bad: &dyn Fn(McapError) -> ChunkErr,
 ) -> Result<Part, ChunkErr> {
     let mut part = Part::with_hint(hint);
@@ -177,6 +217,10 @@ fn decode_records(
         };
         let mut f = Fields(after);
         let body = f.bytes(true).ok_or_else(|| bad(McapError::UnexpectedEoc))?;
+        if body.len() > file_len {
+            let len = body.len() as u64;
+            return Err(bad(McapError::RecordTooLarge { opcode: op, len }));
+        }
         rest = f.0;
         match op {
             OP_MESSAGE if body.len() >= MESSAGE_HEADER => {
@@ -257,7 +301,7 @@ pub fn top_level_pass(data: &[u8]) -> Result<Option<TopLevel>, IngestErrorKind> 
                 top.records.push(rec.into_owned());
             }
             OP_DATA_END if summary_from.is_none() => {
-                let saved = crc_at(0).ok_or_else(|| bad(McapError::UnexpectedEoc, p))?;
+                let saved = crc_at(0).ok_or_else(|| bad(McapError::UnexpectedEof, p))?;
                 if saved != 0 {
                     let calculated = crc32fast::hash(&data[..p]);
                     if calculated != saved {
@@ -269,7 +313,7 @@ pub fn top_level_pass(data: &[u8]) -> Result<Option<TopLevel>, IngestErrorKind> 
             OP_FOOTER => {
                 // summary_start, summary_offset_start, summary_crc: the CRC covers the summary
                 // section up to and including summary_offset_start.
-                let saved = crc_at(16).ok_or_else(|| bad(McapError::UnexpectedEoc, p))?;
+                let saved = crc_at(16).ok_or_else(|| bad(McapError::UnexpectedEof, p))?;
                 if saved != 0 {
                     let from = summary_from.unwrap_or(p);
                     let calculated = crc32fast::hash(&data[from..p + 9 + 16]);
@@ -503,6 +547,101 @@ mod tests {
         d.splice(at..at, [0u8; 5]);
         let e = read_bytes(Path::new("bad.mcap"), &d, &ReadOptions::default()).unwrap_err();
         assert!(matches!(e.kind, IngestErrorKind::Mcap(_)), "{e}");
+    }
+
+    /// `n` message records on channel 1, each the same odometry message (so they compress far
+    /// beyond [`super::UPFRONT_RATIO`]).
+    fn odometry_records(n: usize) -> Vec<u8> {
+        let mut c = CdrWriter::new(true);
+        encode_odometry(
+            &mut c,
+            &OdomOut {
+                stamp_ns: 5_000_000_000,
+                frame_id: "map",
+                child_frame_id: "b",
+                x: 1.0,
+                y: 2.0,
+                yaw: 0.0,
+                vx: 20.0,
+                vy: 0.0,
+                yaw_rate: 0.0,
+            },
+        );
+        let msg = c.into_bytes();
+        let mut out = Vec::new();
+        for _ in 0..n {
+            out.push(super::OP_MESSAGE);
+            out.extend_from_slice(&((22 + msg.len()) as u64).to_le_bytes());
+            out.extend_from_slice(&1u16.to_le_bytes());
+            out.extend_from_slice(&[0u8; 20]);
+            out.extend_from_slice(&msg);
+        }
+        out
+    }
+
+    /// A chunk record (opcode and length included) storing `stored` for `records`.
+    fn chunk_record(compression: &str, records: &[u8], stored: &[u8]) -> Vec<u8> {
+        let mut body = Vec::new();
+        body.extend_from_slice(&[0u8; 16]);
+        body.extend_from_slice(&(records.len() as u64).to_le_bytes());
+        body.extend_from_slice(&crc32fast::hash(records).to_le_bytes());
+        body.extend_from_slice(&(compression.len() as u32).to_le_bytes());
+        body.extend_from_slice(compression.as_bytes());
+        body.extend_from_slice(&(stored.len() as u64).to_le_bytes());
+        body.extend_from_slice(stored);
+        let mut rec = vec![OP_CHUNK];
+        rec.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        rec.extend_from_slice(&body);
+        rec
+    }
+
+    fn odometry_worker(file_len: usize) -> super::Worker {
+        let l = super::super::schema::compile_text(msgdefs::ODOMETRY, &msgdefs::odometry_text())
+            .unwrap();
+        let dec = super::Decoders {
+            odom: Some((1, super::super::map::OdomDecoder::new(&l).unwrap())),
+            objs: None,
+        };
+        super::Worker::new(dec, file_len)
+    }
+
+    #[test]
+    fn unusual_but_valid_chunks_decode() {
+        let records = odometry_records(3000);
+        let z = zstd::bulk::compress(&records, 3).unwrap();
+        assert!(records.len() > 64 * z.len(), "want a high ratio");
+        let mut w = odometry_worker(1 << 30);
+        // A high ratio: decompressed as a stream, not sized from the claim.
+        let part = w.chunk(&chunk_record("zstd", &records, &z), 0, &[1]).ok();
+        assert_eq!(part.map(|p| p.ego.len()), Some(3000));
+        // Bytes after the last zstd frame (the `mcap` crate ignores them): the one-call
+        // decompression refuses them, the stream reads the claimed size and stops.
+        let few = odometry_records(20);
+        let mut stored = zstd::bulk::compress(&few, 3).unwrap();
+        stored.extend_from_slice(&[0xAB; 7]);
+        let part = w.chunk(&chunk_record("zstd", &few, &stored), 0, &[1]).ok();
+        assert_eq!(part.map(|p| p.ego.len()), Some(20));
+        // Two zstd frames in one chunk.
+        let mut two = zstd::bulk::compress(&few[..few.len() / 2], 1).unwrap();
+        two.extend(zstd::bulk::compress(&few[few.len() / 2..], 1).unwrap());
+        let part = w.chunk(&chunk_record("zstd", &few, &two), 0, &[1]).ok();
+        assert_eq!(part.map(|p| p.ego.len()), Some(20));
+    }
+
+    #[test]
+    fn a_record_longer_than_the_file_is_refused_inside_a_chunk() {
+        let records = odometry_records(2);
+        let z = zstd::bulk::compress(&records, 3).unwrap();
+        let rec = chunk_record("zstd", &records, &z);
+        // The "file" is shorter than one message record.
+        let mut w = odometry_worker(300);
+        match w.chunk(&rec, 0, &[1]) {
+            Err(super::ChunkErr::Kind(k)) => {
+                let msg = k.to_string();
+                assert!(msg.contains("larger than the whole file"), "{msg}");
+            }
+            _ => panic!("expected an error"),
+        }
     }
 
     #[test]

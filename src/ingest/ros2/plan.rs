@@ -383,8 +383,7 @@ fn try_count(r: &mut Reader<'_>, count: Count, min: usize) -> Option<usize> {
 /// Runs `ops`. Each op is first tried on a fast path that only says whether it worked; when it
 /// did not, the reader is rewound to the op's start and the op runs again on the checked path,
 /// which finds the same problem and describes it. Valid messages never take the checked path
-/// (except for the rare ops the fast path leaves to it: wide strings, arrays of strings, fixed
-/// arrays of primitives read element by element).
+/// (except for the rare ops the fast path leaves to it: wide strings and arrays of strings).
 fn exec<F: FnMut(&[f64])>(
     ops: &[Op],
     r: &mut Reader<'_>,
