@@ -6,8 +6,8 @@ use mlcp_audit::cli::Cli;
 use mlcp_audit::commands::{dispatch, Ctx};
 
 // mimalloc keeps freed memory for reuse and commits it in large steps: reading a bag touches
-// ~140 MB of fresh memory, and with the system allocator a quarter of the read went to page
-// faults (README, performance). Polars recommends a non-system allocator for the same reason.
+// ~140 MB of fresh memory, and with the system allocator a fifth of the read went to page
+// faults (README, performance).
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -225,6 +225,21 @@ fn numeric_paths(layout: &Layout, s: u32, v: &Value, prefix: &str, out: &mut Vec
     }
 }
 
+/// Every numeric field of `v` (path, value) and a plan that extracts them all.
+fn plan_for_numbers(layout: &Layout, v: &Value) -> (Vec<(String, f64)>, Plan) {
+    let mut want = Vec::new();
+    numeric_paths(layout, layout.root, v, "", &mut want);
+    let reqs: Vec<Request<'_>> = want
+        .iter()
+        .map(|(p, _)| Request {
+            path: p,
+            required: true,
+        })
+        .collect();
+    let plan = Plan::compile(layout, &reqs, None).unwrap();
+    (want, plan)
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
@@ -233,10 +248,7 @@ proptest! {
         let layout = compile(&build_schema(&specs, &consts)).unwrap();
         let mut rng = StdRng::seed_from_u64(seed);
         let v = random_value(&layout, layout.root, &mut rng);
-        let mut want = Vec::new();
-        numeric_paths(&layout, layout.root, &v, "", &mut want);
-        let reqs: Vec<Request<'_>> = want.iter().map(|(p, _)| Request { path: p, required: true }).collect();
-        let plan = Plan::compile(&layout, &reqs, None).unwrap();
+        let (want, plan) = plan_for_numbers(&layout, &v);
         for le in [true, false] {
             let bytes = encode_value(&layout, &v, le).unwrap();
             let mut slots = vec![0.0; plan.n_slots()];
@@ -296,10 +308,7 @@ proptest! {
         let layout = compile(&build_schema(&specs, &consts)).unwrap();
         let mut rng = StdRng::seed_from_u64(seed);
         let v = random_value(&layout, layout.root, &mut rng);
-        let mut want = Vec::new();
-        numeric_paths(&layout, layout.root, &v, "", &mut want);
-        let reqs: Vec<Request<'_>> = want.iter().map(|(p, _)| Request { path: p, required: true }).collect();
-        let plan = Plan::compile(&layout, &reqs, None).unwrap();
+        let (_, plan) = plan_for_numbers(&layout, &v);
         let mut bytes = encode_value(&layout, &v, rng.gen()).unwrap();
         bytes.truncate(cut.index(bytes.len() + 1).max(bytes.len().saturating_sub(64)));
         for (i, b) in flips {

@@ -224,9 +224,7 @@ impl FrameBuilder {
             return Err(FrameError::Empty);
         }
         let mut warnings = Vec::new();
-        let finite = |b: &[f64]| b.iter().fold(true, |ok, v| ok & v.is_finite());
-        if !self.t.chunks(1024).all(finite) {
-            let i = self.t.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        if let Some(i) = super::first_bad(&self.t, false) {
             return Err(FrameError::NonFinite {
                 column: schema::T.into(),
                 value: self.t[i],

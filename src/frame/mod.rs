@@ -218,23 +218,9 @@ fn validate_rows(df: &DataFrame) -> Result<Vec<ActorSpan>, FrameError> {
     for name in schema::FLOAT_COLUMNS {
         let col = df.column(name)?.f64()?.cont_slice()?;
         let size = name == schema::LENGTH || name == schema::WIDTH;
-        // Branch-free passes over blocks (vectorised); the first bad value is looked for only
-        // when a block has one.
-        let ok = |b: &[f64]| {
-            if size {
-                b.iter()
-                    .fold(true, |ok, &v| ok & (v > 0.0) & (v < f64::INFINITY))
-            } else {
-                b.iter().fold(true, |ok, v| ok & v.is_finite())
-            }
-        };
-        if col.chunks(1024).all(ok) {
+        let Some(i) = first_bad(col, size) else {
             continue;
-        }
-        let i = col
-            .iter()
-            .position(|&v| !(v.is_finite() && (!size || v > 0.0)))
-            .unwrap_or(0);
+        };
         let v = col[i];
         return Err(if v.is_finite() {
             FrameError::NonPositive {
@@ -268,6 +254,24 @@ fn validate_rows(df: &DataFrame) -> Result<Vec<ActorSpan>, FrameError> {
         });
     }
     Ok(spans)
+}
+
+/// Index of the first value that is not finite (or, with `positive`, not above 0). Branch-free
+/// passes over blocks (vectorised); the value itself is looked for only when a block has one.
+pub(crate) fn first_bad(col: &[f64], positive: bool) -> Option<usize> {
+    let ok = |b: &[f64]| {
+        if positive {
+            b.iter()
+                .fold(true, |ok, &v| ok & (v > 0.0) & (v < f64::INFINITY))
+        } else {
+            b.iter().fold(true, |ok, v| ok & v.is_finite())
+        }
+    };
+    if col.chunks(1024).all(ok) {
+        return None;
+    }
+    col.iter()
+        .position(|&v| !(v.is_finite() && (!positive || v > 0.0)))
 }
 
 /// The per-actor row spans when every row is in order (ids ascending, time strictly increasing

@@ -647,16 +647,7 @@ mod tests {
     #[test]
     fn a_corrupt_later_chunk_is_reported() {
         let mut d = bag(16 << 10);
-        // The last chunk record: walk the top-level records.
-        let (mut p, mut last) = (8usize, None);
-        while p + 9 <= d.len() - 8 {
-            let len = u64::from_le_bytes(d[p + 1..p + 9].try_into().unwrap()) as usize;
-            if d[p] == OP_CHUNK {
-                last = Some((p + 9, len));
-            }
-            p += 9 + len;
-        }
-        let (body, len) = last.unwrap();
+        let (_, body, len) = *top_records(&d).iter().rfind(|r| r.0 == OP_CHUNK).unwrap();
         d[body + len - 20] ^= 0x55;
         let e = read_bytes(Path::new("bad.mcap"), &d, &ReadOptions::default()).unwrap_err();
         let msg = e.to_string();
