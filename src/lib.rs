@@ -34,3 +34,4 @@ pub mod road;
 pub mod scan;
 pub mod sim;
 pub mod sql;
+pub mod storage;

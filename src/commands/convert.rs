@@ -3,7 +3,8 @@
 
 use super::{Ctx, Outcome};
 use crate::frame::io::{write, TableFormat};
-use crate::ingest::{read_log, ReadOptions};
+use crate::ingest::ReadOptions;
+use crate::storage::input::read_location;
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 
@@ -11,7 +12,9 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Args)]
 pub struct ConvertArgs {
     /// The log to convert (MCAP, highD NN_tracks.csv, CommonRoad XML, CSV or Parquet).
-    pub log: PathBuf,
+    /// A local path or one object in storage (`s3://bucket/key`, `gs://…`, `az://…`, `https://…`).
+    #[arg(value_name = "LOCATION")]
+    pub log: String,
     /// Output file; its extension, `.parquet` or `.csv`, decides the format.
     #[arg(short, long)]
     pub output: PathBuf,
@@ -52,9 +55,9 @@ pub fn run(ctx: &Ctx, args: &ConvertArgs) -> anyhow::Result<Outcome> {
         objects_topic: args.objects_topic.clone(),
         ego_id: args.ego,
     };
-    let log = read_log(&args.log, &opts)?;
+    let log = read_location(&args.log, &opts)?;
     for w in &log.meta.warnings {
-        ctx.note(format!("warning: {}: {w}", args.log.display()));
+        ctx.note(format!("warning: {}: {w}", args.log));
     }
     if let Some(ids) = &args.actors {
         let known = log.frame.actor_ids();
@@ -67,7 +70,7 @@ pub fn run(ctx: &Ctx, args: &ConvertArgs) -> anyhow::Result<Outcome> {
             bail!(
                 "--actors: no actor {} in {}; its actors are {}",
                 unknown.join(", "),
-                args.log.display(),
+                args.log,
                 known
                     .iter()
                     .map(|i| i.to_string())

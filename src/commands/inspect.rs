@@ -10,6 +10,7 @@ use crate::ingest::detect::DiscoveredKind;
 use crate::ingest::ros2::describe::{describe, McapDescription};
 use crate::ingest::ros2::msgdefs;
 use crate::ingest::{discover, read_log, IngestError, LogFormat, LogMeta, ReadOptions, TopicInfo};
+use crate::storage::input::{list_inputs, Input, Kind};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -18,9 +19,10 @@ use std::path::PathBuf;
 /// Arguments of `mlcp-audit inspect`.
 #[derive(Debug, clap::Args)]
 pub struct InspectArgs {
-    /// Log files or directories (searched recursively).
-    #[arg(required = true)]
-    pub paths: Vec<PathBuf>,
+    /// Log files or directories (searched recursively), or objects and prefixes in storage
+    /// (`s3://…`, `gs://…`, `az://…`, `http(s)://…`).
+    #[arg(required = true, value_name = "LOCATION")]
+    pub paths: Vec<String>,
     /// Print JSON (one array of log reports) instead of text.
     #[arg(long)]
     pub json: bool,
@@ -61,12 +63,31 @@ pub fn run(ctx: &Ctx, args: &InspectArgs) -> anyhow::Result<Outcome> {
         objects_topic: args.objects_topic.clone(),
         ego_id: None,
     };
-    let found = discover(&args.paths);
+    // Local paths are walked as before; objects and prefixes are listed.
+    let mut found: Vec<Either> = Vec::new();
+    for loc in &args.paths {
+        if crate::storage::is_remote(loc) {
+            found.extend(
+                list_inputs(std::slice::from_ref(loc))?
+                    .into_iter()
+                    .map(Either::Remote),
+            );
+        } else {
+            found.extend(
+                discover(&[PathBuf::from(loc)])
+                    .into_iter()
+                    .map(Either::Local),
+            );
+        }
+    }
     let pb = ctx.progress(found.len() as u64, "inspect");
     let reports: Vec<LogReport> = found
         .into_par_iter()
-        .map(|d| {
-            let r = inspect_one(d.path, d.kind, &opts);
+        .map(|f| {
+            let r = match f {
+                Either::Local(d) => inspect_one(d.path, d.kind, &opts),
+                Either::Remote(input) => inspect_remote(&input, &opts),
+            };
             pb.inc(1);
             r
         })
@@ -118,6 +139,59 @@ fn inspect_one(path: PathBuf, kind: DiscoveredKind, opts: &ReadOptions) -> LogRe
                 rep.error = Some(e.to_string());
             }
         },
+    }
+    rep
+}
+
+/// A local file found by walking, or an object listed.
+enum Either {
+    Local(crate::ingest::Discovered),
+    Remote(Input),
+}
+
+/// An object in storage (or a location that could not be listed): read through storage; an
+/// MCAP object's container is not described (only its summary and chunks are fetched).
+fn inspect_remote(input: &Input, opts: &ReadOptions) -> LogReport {
+    let mut rep = LogReport {
+        path: PathBuf::from(&input.name),
+        status: "ok",
+        error: None,
+        meta: None,
+        duration_s: None,
+        ego_id: None,
+        actors: Vec::new(),
+        mcap: None,
+        notes: Vec::new(),
+    };
+    match input.classify() {
+        Kind::Skipped(why) => {
+            rep.status = "skipped";
+            rep.error = Some(why);
+        }
+        Kind::Error(e) => {
+            rep.status = "error";
+            rep.error = Some(format!("{}: {e}", input.name));
+        }
+        Kind::Log(f) => {
+            if f == LogFormat::Mcap {
+                rep.notes.push(
+                    "an object in storage: read by ranged requests (summary and chunks); the container is not described".into(),
+                );
+            }
+            match input.read(opts) {
+                Ok(log) => {
+                    let (t0, t1) = log.frame.time_range();
+                    rep.duration_s = Some(t1 - t0);
+                    rep.ego_id = log.frame.ego_id();
+                    rep.actors = actor_stats(&log.frame);
+                    rep.meta = Some(log.meta);
+                }
+                Err(e) => {
+                    rep.status = "error";
+                    rep.error = Some(e.to_string());
+                }
+            }
+        }
     }
     rep
 }

@@ -11,6 +11,7 @@ pub mod query;
 pub mod report;
 pub mod samples;
 pub mod scan;
+pub mod scan_shard;
 pub mod sql;
 pub mod train;
 

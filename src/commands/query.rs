@@ -4,12 +4,13 @@
 
 use super::{Ctx, Outcome};
 use crate::fault::FaultConfig;
-use crate::ingest::{read_log, ReadOptions};
+use crate::ingest::ReadOptions;
 use crate::mlcp::{Mlcp, ModelSource};
 use crate::query::plot::write_plot;
 use crate::query::render::render;
 use crate::query::{query, QuerySettings, Selection};
 use crate::scan::MlcpScorer;
+use crate::storage::input::read_location;
 use anyhow::Context;
 use std::path::PathBuf;
 
@@ -25,7 +26,9 @@ use std::path::PathBuf;
 )]
 pub struct QueryArgs {
     /// The log (MCAP, highD tracks CSV, CommonRoad XML, canonical CSV/Parquet).
-    pub log: PathBuf,
+    /// A local path or one object in storage (`s3://bucket/key`, `gs://…`, `az://…`, `https://…`).
+    #[arg(value_name = "LOCATION")]
+    pub log: String,
     /// The moment: seconds since the log's first sample.
     #[arg(long, value_name = "T")]
     pub at: Option<f64>,
@@ -126,8 +129,8 @@ pub fn run(ctx: &Ctx, args: &QueryArgs) -> anyhow::Result<Outcome> {
         ego_id: args.ego,
         ..ReadOptions::default()
     };
-    let log = read_log(&args.log, &opts).context("reading the log")?;
-    let report = query(&log.frame, &args.log.display().to_string(), &scorer, &s)?;
+    let log = read_location(&args.log, &opts).context("reading the log")?;
+    let report = query(&log.frame, &args.log.to_string(), &scorer, &s)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

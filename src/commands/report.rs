@@ -8,6 +8,9 @@ use crate::report::group::{GroupBy, Meta};
 use crate::report::load::load_scans;
 use crate::report::output::{write_report, Formats};
 use crate::report::{build, ReportError, ReportOptions, Units};
+use crate::storage::input::TempDir;
+use crate::storage::out::OutDir;
+use crate::storage::scan_dir::{localize, LocalScan};
 use std::path::PathBuf;
 
 /// Arguments of `mlcp-audit report`.
@@ -20,9 +23,10 @@ use std::path::PathBuf;
 /// 0 when the report was written (problems with the input are marked in it), 1 on failure.
 #[derive(Debug, clap::Args)]
 pub struct ReportArgs {
-    /// Scan output folders (made by `mlcp-audit scan --out DIR`).
-    #[arg(required = true)]
-    pub scans: Vec<PathBuf>,
+    /// Scan outputs (made by `mlcp-audit scan --out LOCATION`): folders or prefixes in storage,
+    /// plain or partitioned by `scan --shard` (then every shard must have finished).
+    #[arg(required = true, value_name = "LOCATION")]
+    pub scans: Vec<String>,
     /// Group logs by `folder` (the log's folder), `scan` (the scan folder), or a column of
     /// --meta (e.g. vehicle, operator).
     #[arg(long, value_name = "FIELD")]
@@ -41,9 +45,9 @@ pub struct ReportArgs {
     /// Report name: the default output folder is reports/<name>.
     #[arg(long, default_value = "risk")]
     pub name: String,
-    /// Output folder (default reports/<name>).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
+    /// Output folder, or a prefix in storage (default reports/<name>).
+    #[arg(long, value_name = "LOCATION")]
+    pub out: Option<String>,
     /// Files to write, comma-separated: html, md, json.
     #[arg(long, value_delimiter = ',', default_value = "html,md,json")]
     pub format: Vec<String>,
@@ -118,13 +122,33 @@ fn options(args: &ReportArgs) -> Result<ReportOptions, ReportError> {
 pub fn run(ctx: &Ctx, args: &ReportArgs) -> anyhow::Result<Outcome> {
     let formats = formats(&args.format)?;
     let opts = options(args)?;
-    let set = load_scans(&args.scans)?;
+    let local: Vec<LocalScan> = args
+        .scans
+        .iter()
+        .map(|s| localize(s))
+        .collect::<Result<_, _>>()?;
+    let dirs: Vec<PathBuf> = local.iter().map(|l| l.dir.clone()).collect();
+    let mut set = load_scans(&dirs)?;
+    for (info, l) in set.scans.iter_mut().zip(&local) {
+        info.dir = l.name.clone();
+    }
     let mut report = build(&set, &opts);
-    let out = args
+    let out_loc = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&args.name));
-    let written = write_report(&mut report, &set, &args.scans, &out, formats, &args.title)?;
+        .unwrap_or_else(|| format!("reports/{}", args.name));
+    let out_dir = OutDir::parse(&out_loc)?;
+    let (out, tmp) = match &out_dir {
+        OutDir::Local(p) => (p.clone(), None),
+        OutDir::Remote(_) => {
+            let t = TempDir::new("report")?;
+            (t.path().to_path_buf(), Some(t))
+        }
+    };
+    let written = write_report(&mut report, &set, &dirs, &out, formats, &args.title)?;
+    if tmp.is_some() {
+        out_dir.upload_dir(&out)?;
+    }
     for n in &report.notices {
         ctx.note(format!("note: {}", n.message));
     }
@@ -150,7 +174,7 @@ pub fn run(ctx: &Ctx, args: &ReportArgs) -> anyhow::Result<Outcome> {
     ctx.note(format!(
         "wrote {} files in {}",
         written.files.len(),
-        out.display()
+        out_dir.display()
     ));
     Ok(Outcome::CLEAN)
 }

@@ -7,8 +7,7 @@ use crate::condition::condition_frame;
 use crate::fault::FaultConfig;
 use crate::frame::io::{write_csv_df, write_parquet_df};
 use crate::frame::TrajectoryFrame;
-use crate::ingest::detect::DiscoveredKind;
-use crate::ingest::{discover, read_log, ReadOptions};
+use crate::ingest::ReadOptions;
 use crate::mlcp::{ModelSource, MODEL_ENV};
 use crate::road::RoadFrame;
 use crate::scan::config::{parse_class_list, parse_ego_size, ClassList, ScanConfig};
@@ -21,6 +20,8 @@ use crate::scan::{
     collision, scan_conditioned, EgoChoice, LogScan, MlcpScorer, ScanSettings, TtcRule,
     WindowScorer,
 };
+use crate::storage::input::{list_inputs, Input, Kind, TempDir};
+use crate::storage::out::OutDir;
 use anyhow::Context;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -39,9 +40,11 @@ use std::time::Instant;
 /// 3: alerts or collisions found; 4: some logs could not be read (the rest were scanned).
 #[derive(Debug, clap::Args)]
 pub struct ScanArgs {
-    /// Log files or directories (searched recursively).
-    #[arg(required = true)]
-    pub paths: Vec<PathBuf>,
+    /// Log files or directories (searched recursively), or objects and prefixes in storage
+    /// (`s3://bucket/prefix`, `gs://…`, `az://…`, `http(s)://…`; credentials from the cloud's
+    /// standard environment).
+    #[arg(required = true, value_name = "LOCATION")]
+    pub paths: Vec<String>,
     /// The MLCP model file (default: $MLCP_AUDIT_MODEL if set, else the default model built into
     /// this binary; `mlcp-audit model show` prints its card).
     #[arg(long)]
@@ -50,9 +53,15 @@ pub struct ScanArgs {
     /// seconds at constant velocity) instead of an MLCP: the baseline.
     #[arg(long, value_name = "SECONDS", conflicts_with = "model")]
     pub ttc: Option<f64>,
-    /// Output directory.
-    #[arg(long, default_value = "reports/scan")]
-    pub out: PathBuf,
+    /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).
+    #[arg(long, value_name = "LOCATION", default_value = "reports/scan")]
+    pub out: String,
+    /// Scan shard I of N (0-based) only: the inputs whose location hashes to I (N shards take
+    /// every input once). Outputs are then partitioned under --out (`events/`, `logs/`,
+    /// `traces/`, `summary/` part files and `manifest/part-IIII-of-NNNN.jsonl`), and a rerun
+    /// skips the inputs the manifest has done with the same content, model and settings.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<crate::scan::shard::Shard>,
     /// The actor to scan as the ego (logs without an ego: every vehicle in turn when omitted).
     #[arg(long)]
     pub ego: Option<u64>,
@@ -86,14 +95,14 @@ pub struct ScanArgs {
 }
 
 /// The scorer and what the summary says about it.
-struct ScorerChoice {
-    scorer: Box<dyn WindowScorer>,
+pub(super) struct ScorerChoice {
+    pub(super) scorer: Box<dyn WindowScorer>,
     /// The model's label (its path, or `embedded:default.mlcp`) and the SHA-256 of its bytes.
-    model: Option<(String, String)>,
+    pub(super) model: Option<(String, String)>,
     card: serde_json::Value,
 }
 
-fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
+pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
     if let Some(ttc_s) = args.ttc {
         if !(ttc_s.is_finite() && ttc_s > 0.0) {
             anyhow::bail!("--ttc {ttc_s}: the horizon must be a positive number of seconds");
@@ -136,16 +145,16 @@ fn model_scorer(path: Option<&Path>) -> anyhow::Result<ScorerChoice> {
 }
 
 /// Stack of each scan worker thread.
-const WORKER_STACK_BYTES: usize = 16 << 20;
+pub(super) const WORKER_STACK_BYTES: usize = 16 << 20;
 
 /// What one worker returns for one file.
-struct FileResult {
-    row: LogRow,
+pub(super) struct FileResult {
+    pub(super) row: LogRow,
     /// The ego's time covered (s), for `driven_s`.
-    driven_s: Option<f64>,
-    events: Vec<LogEvent>,
-    details: Vec<EventDetail>,
-    traces: Vec<EventTrace>,
+    pub(super) driven_s: Option<f64>,
+    pub(super) events: Vec<LogEvent>,
+    pub(super) details: Vec<EventDetail>,
+    pub(super) traces: Vec<EventTrace>,
 }
 
 impl FileResult {
@@ -235,28 +244,16 @@ fn log_events(
     (events, details, traces)
 }
 
-fn scan_file(
-    path: &Path,
+pub(super) fn scan_file(
+    input: &Input,
     opts: &ReadOptions,
     scorer: &dyn WindowScorer,
     settings: &ScanSettings,
     fault: &FaultConfig,
 ) -> FileResult {
-    let name = path.display().to_string();
-    let mut row = LogRow {
-        log: name.clone(),
-        format: String::new(),
-        status: "error".into(),
-        error: String::new(),
-        duration_s: None,
-        distance_km: None,
-        n_actors: None,
-        n_alerts: 0,
-        n_collisions: 0,
-        n_contacts: 0,
-        n_gaps: None,
-    };
-    let log = match read_log(path, opts) {
+    let name = input.name.clone();
+    let mut row = blank_row(&name, "error", String::new());
+    let log = match input.read(opts) {
         Ok(l) => l,
         Err(e) => {
             row.error = e.kind.to_string();
@@ -302,7 +299,7 @@ fn scan_file(
     }
 }
 
-fn settings(args: &ScanArgs, fault: &FaultConfig) -> anyhow::Result<ScanSettings> {
+pub(super) fn settings(args: &ScanArgs, fault: &FaultConfig) -> anyhow::Result<ScanSettings> {
     let mut s = ScanSettings {
         threshold: args.threshold,
         ego: args.ego.map(EgoChoice::Actor).unwrap_or_default(),
@@ -328,6 +325,9 @@ fn settings(args: &ScanArgs, fault: &FaultConfig) -> anyhow::Result<ScanSettings
 }
 
 pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
+    if let Some(shard) = args.shard {
+        return super::scan_shard::run(ctx, args, shard);
+    }
     let started = Instant::now();
     let fault = match &args.fault_config {
         Some(p) => FaultConfig::load(p)?,
@@ -342,26 +342,13 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
         ego_id: args.ego,
     };
     let mut rows: Vec<LogRow> = Vec::new();
-    let mut logs: Vec<PathBuf> = Vec::new();
-    for d in discover(&args.paths) {
-        let log = d.path.display().to_string();
-        let blank = |status: &str, error: String| LogRow {
-            log: log.clone(),
-            format: String::new(),
-            status: status.into(),
-            error,
-            duration_s: None,
-            distance_km: None,
-            n_actors: None,
-            n_alerts: 0,
-            n_collisions: 0,
-            n_contacts: 0,
-            n_gaps: None,
-        };
-        match d.kind {
-            DiscoveredKind::Log(_) => logs.push(d.path),
-            DiscoveredKind::Skipped(why) => rows.push(blank("skipped", why)),
-            DiscoveredKind::Error(e) => rows.push(blank("error", e.kind.to_string())),
+    let mut logs: Vec<Input> = Vec::new();
+    for (input, kind) in classified(list_inputs(&args.paths)?) {
+        let blank = |status: &str, error: String| blank_row(&input.name, status, error);
+        match kind {
+            Kind::Log(_) => logs.push(input),
+            Kind::Skipped(why) => rows.push(blank("skipped", why)),
+            Kind::Error(e) => rows.push(blank("error", e)),
         }
     }
     // Polars' readers are stack-hungry; rayon's default 2 MiB per worker is not enough for
@@ -417,9 +404,17 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
         driven_s: &driven_s,
         traces: &traces,
     };
-    write_outputs(args, &tables, &choice, &settings, &fault, &stats)?;
+    let out = OutDir::parse(&args.out)?;
+    match &out {
+        OutDir::Local(dir) => write_outputs(dir, &tables, &choice, &settings, &fault, &stats)?,
+        OutDir::Remote(_) => {
+            let tmp = TempDir::new("scan-out")?;
+            write_outputs(tmp.path(), &tables, &choice, &settings, &fault, &stats)?;
+            out.upload_dir(tmp.path())?;
+        }
+    }
     print!("{}", render_table(&events, &rows, 20));
-    ctx.note(format!("reports in {}", args.out.display()));
+    ctx.note(format!("reports in {}", out.display()));
     Ok(Outcome {
         findings: !events.is_empty(),
         input_errors: rows.iter().any(|r| r.status == "error"),
@@ -427,10 +422,10 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
 }
 
 /// How the run went, for the summary.
-struct RunStats {
-    elapsed_s: f64,
-    n_scanned: usize,
-    jobs: usize,
+pub(super) struct RunStats {
+    pub(super) elapsed_s: f64,
+    pub(super) n_scanned: usize,
+    pub(super) jobs: usize,
 }
 
 /// What the scan writes.
@@ -443,7 +438,7 @@ struct Tables<'a> {
 }
 
 fn write_outputs(
-    args: &ScanArgs,
+    out: &Path,
     tables: &Tables,
     choice: &ScorerChoice,
     settings: &ScanSettings,
@@ -451,7 +446,6 @@ fn write_outputs(
     stats: &RunStats,
 ) -> anyhow::Result<()> {
     let (events, rows) = (tables.events, tables.rows);
-    let out = &args.out;
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create --out {}", out.display()))?;
     let ev = events_frame_detailed(events, Some(tables.details))?;
@@ -466,35 +460,92 @@ fn write_outputs(
     .with_context(|| format!("writing {}", out.join("logs.csv").display()))?;
     write_parquet_df(&traces_frame(tables.traces)?, &out.join("traces.parquet"))
         .with_context(|| format!("writing {}", out.join("traces.parquet").display()))?;
-    let count = |s: &str| rows.iter().filter(|r| r.status == s).count();
-    let of_kind = |k: crate::scan::EventKind| events.iter().filter(move |e| e.event.kind == k);
-    let collisions: Vec<&LogEvent> = of_kind(crate::scan::EventKind::Collision).collect();
-    let n_alerts = of_kind(crate::scan::EventKind::Alert).count();
-    let n_contacts = of_kind(crate::scan::EventKind::Contact).count();
-    let ends_at_contact = collisions
-        .iter()
-        .filter(|e| e.event.fault.evidence.contains("\"ends_at_contact\":true"))
-        .count();
-    let alerted = |lead: f64| {
-        collisions
-            .iter()
-            .filter(|e| e.event.lead_time_s.is_some_and(|l| l >= lead))
-            .count()
-    };
+    let totals = Totals::of_structs(events, rows, tables.driven_s);
+    let summary = summary_json(&totals, choice, settings, fault, stats);
+    std::fs::write(
+        out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )
+    .with_context(|| format!("writing {}", out.join("summary.json").display()))?;
+    Ok(())
+}
+
+/// The counts `summary.json` gives, from the scan's records or (sharded scans) its tables.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(super) struct Totals {
+    pub(super) files: usize,
+    pub(super) ok: usize,
+    pub(super) error: usize,
+    pub(super) skipped: usize,
+    pub(super) alerts: usize,
+    pub(super) collisions: usize,
+    pub(super) collisions_where_the_log_ends: usize,
+    pub(super) contacts: usize,
+    pub(super) alerted_1s: usize,
+    pub(super) alerted_3s: usize,
+    pub(super) duration_s: f64,
+    pub(super) distance_km: f64,
+    pub(super) driven_s: f64,
+}
+
+impl Totals {
+    fn of_structs(events: &[LogEvent], rows: &[LogRow], driven_s: &[Option<f64>]) -> Totals {
+        use crate::scan::EventKind;
+        let count = |s: &str| rows.iter().filter(|r| r.status == s).count();
+        let of_kind = |k: EventKind| events.iter().filter(move |e| e.event.kind == k);
+        let collisions: Vec<&LogEvent> = of_kind(EventKind::Collision).collect();
+        let alerted = |lead: f64| {
+            collisions
+                .iter()
+                .filter(|e| e.event.lead_time_s.is_some_and(|l| l >= lead))
+                .count()
+        };
+        Totals {
+            files: rows.len(),
+            ok: count("ok"),
+            error: count("error"),
+            skipped: count("skipped"),
+            alerts: of_kind(EventKind::Alert).count(),
+            collisions: collisions.len(),
+            collisions_where_the_log_ends: collisions
+                .iter()
+                .filter(|e| e.event.fault.evidence.contains(ENDS_AT_CONTACT))
+                .count(),
+            contacts: of_kind(EventKind::Contact).count(),
+            alerted_1s: alerted(1.0),
+            alerted_3s: alerted(3.0),
+            duration_s: rows.iter().filter_map(|r| r.duration_s).sum(),
+            distance_km: rows.iter().filter_map(|r| r.distance_km).sum(),
+            driven_s: driven_s.iter().flatten().sum(),
+        }
+    }
+}
+
+/// How the evidence of a collision at the end of its log says so.
+pub(super) const ENDS_AT_CONTACT: &str = "\"ends_at_contact\":true";
+
+/// `summary.json`: the totals, the model and the settings, the timing.
+pub(super) fn summary_json(
+    t: &Totals,
+    choice: &ScorerChoice,
+    settings: &ScanSettings,
+    fault: &FaultConfig,
+    stats: &RunStats,
+) -> serde_json::Value {
     let timing = choice.scorer.timing();
-    let summary = serde_json::json!({
-        "logs": { "files": rows.len(), "ok": count("ok"), "error": count("error"), "skipped": count("skipped") },
+    serde_json::json!({
+        "logs": { "files": t.files, "ok": t.ok, "error": t.error, "skipped": t.skipped },
         "events": {
-            "alerts": n_alerts,
-            "collisions": collisions.len(),
-            "collisions_where_the_log_ends": ends_at_contact,
-            "contacts": n_contacts,
-            "collisions_alerted_1s_ahead": alerted(1.0),
-            "collisions_alerted_3s_ahead": alerted(3.0),
+            "alerts": t.alerts,
+            "collisions": t.collisions,
+            "collisions_where_the_log_ends": t.collisions_where_the_log_ends,
+            "contacts": t.contacts,
+            "collisions_alerted_1s_ahead": t.alerted_1s,
+            "collisions_alerted_3s_ahead": t.alerted_3s,
         },
-        "duration_h": rows.iter().filter_map(|r| r.duration_s).sum::<f64>() / 3600.0,
-        "distance_km": rows.iter().filter_map(|r| r.distance_km).sum::<f64>(),
-        "driven_h": tables.driven_s.iter().flatten().sum::<f64>() / 3600.0,
+        "duration_h": t.duration_s / 3600.0,
+        "distance_km": t.distance_km,
+        "driven_h": t.driven_s / 3600.0,
         "scorer": choice.scorer.name(),
         "model_path": choice.model.as_ref().map(|(label, _)| label),
         "model_sha256": choice.model.as_ref().map(|(_, sha)| sha),
@@ -509,11 +560,33 @@ fn write_outputs(
             "logs_per_s": if stats.elapsed_s > 0.0 { stats.n_scanned as f64 / stats.elapsed_s } else { 0.0 },
             "jobs": stats.jobs,
         },
-    });
-    std::fs::write(
-        out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?,
-    )
-    .with_context(|| format!("writing {}", out.join("summary.json").display()))?;
-    Ok(())
+    })
+}
+
+/// A `logs.csv` row for an input that was not scanned.
+pub(super) fn blank_row(log: &str, status: &str, error: String) -> LogRow {
+    LogRow {
+        log: log.to_string(),
+        format: String::new(),
+        status: status.into(),
+        error,
+        duration_s: None,
+        distance_km: None,
+        n_actors: None,
+        n_alerts: 0,
+        n_collisions: 0,
+        n_contacts: 0,
+        n_gaps: None,
+    }
+}
+
+/// The inputs with what each is (objects are classified in parallel, from their first bytes).
+pub(super) fn classified(inputs: Vec<Input>) -> Vec<(Input, Kind)> {
+    inputs
+        .into_par_iter()
+        .map(|i| {
+            let k = i.classify();
+            (i, k)
+        })
+        .collect()
 }

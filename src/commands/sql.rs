@@ -6,6 +6,7 @@ use crate::frame::io::write_parquet_df;
 use crate::sql::{
     describe, load_frames, names_frames, run as run_statement, to_json_rows, write_csv, ScanTables,
 };
+use crate::storage::scan_dir::{localize, LocalScan};
 use anyhow::Context;
 use std::io::Write;
 use std::path::PathBuf;
@@ -28,9 +29,10 @@ pub struct SqlArgs {
     /// The SQL statement (one SELECT; Polars SQL dialect).
     #[arg(required_unless_present = "schema")]
     pub query: Option<String>,
-    /// Scan output folders (written by `mlcp-audit scan --out DIR`).
-    #[arg(long, num_args = 1.., default_value = "reports/scan")]
-    pub over: Vec<PathBuf>,
+    /// Scan outputs (written by `mlcp-audit scan --out LOCATION`): folders or prefixes in
+    /// storage, plain or partitioned by `scan --shard`.
+    #[arg(long, num_args = 1.., value_name = "LOCATION", default_value = "reports/scan")]
+    pub over: Vec<String>,
     /// How to print the result.
     #[arg(long, value_enum, default_value_t = SqlFormat::Table)]
     pub format: SqlFormat,
@@ -54,7 +56,18 @@ pub enum SqlFormat {
 }
 
 pub fn run(ctx: &Ctx, args: &SqlArgs) -> anyhow::Result<Outcome> {
-    let tables = ScanTables::load(&args.over)?;
+    let local: Vec<LocalScan> = args
+        .over
+        .iter()
+        .map(|s| localize(s))
+        .collect::<Result<_, _>>()?;
+    let dirs: Vec<PathBuf> = local.iter().map(|l| l.dir.clone()).collect();
+    let mut tables = ScanTables::load(&dirs)?;
+    let names: Vec<(String, String)> = local
+        .iter()
+        .map(|l| (l.dir.display().to_string(), l.name.clone()))
+        .collect();
+    tables.rename_scans(&names)?;
     if args.schema {
         println!("{}", describe(&tables));
         return Ok(Outcome::CLEAN);

@@ -42,10 +42,14 @@ pub fn detect(path: &Path) -> Result<Option<LogFormat>, IngestError> {
         n += k;
     }
     head.truncate(n);
+    detect_head(&head).map_err(err)
+}
+
+/// Detects the format from the first bytes of a file (up to 64 KiB; [`detect`] for the
+/// rules). Used for objects in storage, of which only this much is fetched to classify them.
+pub fn detect_head(head: &[u8]) -> Result<Option<LogFormat>, IngestErrorKind> {
     if head.is_empty() {
-        return Err(err(IngestErrorKind::UnknownFormat(
-            "the file is empty".into(),
-        )));
+        return Err(IngestErrorKind::UnknownFormat("the file is empty".into()));
     }
     if head.starts_with(MCAP_MAGIC) {
         return Ok(Some(LogFormat::Mcap));
@@ -53,7 +57,7 @@ pub fn detect(path: &Path) -> Result<Option<LogFormat>, IngestError> {
     if head.starts_with(PARQUET_MAGIC) {
         return Ok(Some(LogFormat::Parquet));
     }
-    if is_commonroad(&head) {
+    if is_commonroad(head) {
         return Ok(Some(LogFormat::CommonRoad));
     }
     let first_line = match head.split(|&b| b == b'\n').next() {

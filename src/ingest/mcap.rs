@@ -77,6 +77,88 @@ pub fn read_bytes(path: &Path, data: &[u8], opts: &ReadOptions) -> Result<Log, I
         .finish(path)
 }
 
+/// The ids of the channels a read decodes (the ego's and the objects' topics), from the summary.
+pub fn wanted_channels(
+    summary: &mcap::Summary,
+    opts: &ReadOptions,
+) -> Result<Vec<u16>, IngestErrorKind> {
+    let mut st = State::new(opts);
+    st.check_candidates(summary)?;
+    st.channels_from(summary)?;
+    Ok(st
+        .channels
+        .iter()
+        .filter(|(_, c)| c.role != Role2::Skip)
+        .map(|(&id, _)| id)
+        .collect())
+}
+
+/// Reads a bag of which only some bytes are present in `data` (the object's full length, the
+/// rest zero): the first record, the summary section, the chunk records (`chunks`, start and
+/// end) that hold the [`wanted_channels`] by the summary's chunk index, and the metadata
+/// records. Used for objects fetched by ranged requests ([`super::mcap_ranged`]): the data
+/// section's CRC and the records between chunks cannot be checked, so the chunk CRCs are, and
+/// each wanted channel's decoded messages must number what the summary's statistics say.
+/// `Ok(None)`: the summary does not allow this (no per-channel statistics, messages outside
+/// chunks, a chunk the reader must stream): fetch the whole object instead.
+pub fn read_sparse(
+    path: &Path,
+    data: &[u8],
+    summary: &mcap::Summary,
+    chunks: &[(usize, usize)],
+    metadata: &[(usize, usize)],
+    opts: &ReadOptions,
+) -> Result<Option<Log>, IngestError> {
+    let err = |k: IngestErrorKind| IngestError::new(path, k);
+    let Some(stats) = &summary.stats else {
+        return Ok(None);
+    };
+    let mut st = State::new(opts);
+    st.check_candidates(summary).map_err(err)?;
+    st.channels_from(summary).map_err(err)?;
+    let Some(parts) = st.decode_chunks(data, chunks).map_err(err)? else {
+        return Ok(None);
+    };
+    for (&id, c) in &st.channels {
+        if c.role == Role2::Skip {
+            continue;
+        }
+        let decoded: u64 = parts.iter().map(|p| p.count_of(id)).sum();
+        if stats.channel_message_counts.get(&id).copied() != Some(decoded) {
+            return Ok(None);
+        }
+    }
+    for &(start, end) in metadata {
+        let rec = data
+            .get(start + 9..end)
+            .filter(|_| data.get(start) == Some(&0x0C))
+            .ok_or_else(|| {
+                err(mcap_err(format!(
+                    "the metadata record at byte {start} is not where the summary says"
+                )))
+            })?;
+        match mcap::parse_record(0x0C, rec) {
+            Ok(Record::Metadata(m)) if m.name == METADATA_NAME => st.meta = m.metadata,
+            Ok(_) => {}
+            Err(e) => return Err(err(explain(&e, start, data.len()))),
+        }
+    }
+    st.parts = parts;
+    let mut log = st.finish(path)?;
+    // Channels in chunks that were not fetched: their counts come from the statistics.
+    for t in &mut log.meta.topics {
+        let id = summary
+            .channels
+            .values()
+            .find(|c| c.topic == t.name)
+            .map(|c| c.id);
+        if let Some(n) = id.and_then(|id| stats.channel_message_counts.get(&id)) {
+            t.count = *n;
+        }
+    }
+    Ok(Some(log))
+}
+
 use super::ros2::chunks::top_level_pass;
 use super::ros2::container::{explain, feed, mcap_err, precheck_chunks, reader_options};
 pub use super::ros2::container::{MAX_CHUNK_FLOOR, MAX_CHUNK_RATIO};
@@ -189,54 +271,12 @@ impl<'o> State<'o> {
         summary: &mcap::Summary,
         chunks: &[(usize, usize)],
     ) -> Result<bool, IngestErrorKind> {
-        let mut schemas: Vec<_> = summary.schemas.values().collect();
-        schemas.sort_by_key(|s| s.id);
-        for s in schemas {
-            self.schemas
-                .entry(s.id)
-                .or_insert_with(|| (s.name.clone(), s.encoding.clone(), s.data.to_vec()));
-        }
-        let mut channels: Vec<_> = summary.channels.values().collect();
-        channels.sort_by_key(|c| c.id);
-        for c in channels {
-            self.add_channel(mcap::records::Channel {
-                id: c.id,
-                schema_id: c.schema.as_ref().map_or(0, |s| s.id),
-                topic: c.topic.clone(),
-                message_encoding: c.message_encoding.clone(),
-                metadata: c.metadata.clone(),
-            })?;
-        }
-        let known: Vec<u16> = self.channels.keys().copied().collect();
-        let dec = &self.dec;
-        let (top, results) = rayon::join(
-            || top_level_pass(data),
-            || {
-                chunks
-                    .par_iter()
-                    .map_init(
-                        || Worker::new(dec.clone(), data.len()),
-                        |w, &(start, end)| w.chunk(&data[start..end], start, &known),
-                    )
-                    .collect::<Vec<Result<Part, ChunkErr>>>()
-            },
-        );
-        // Chunk errors first: the sequential pass meets them before the data section's CRC.
-        let mut parts = Vec::with_capacity(results.len());
-        for r in results {
-            match r {
-                Ok(p) => parts.push(p),
-                Err(ChunkErr::Fallback) => return Ok(false),
-                Err(ChunkErr::Kind(k)) => return Err(k),
-                Err(ChunkErr::Msg(e)) => {
-                    let before: u64 = parts.iter().map(|p: &Part| p.count_of(e.channel)).sum();
-                    return Err(self.msg_error(MsgError {
-                        index: before + e.index,
-                        ..e
-                    }));
-                }
-            }
-        }
+        self.channels_from(summary)?;
+        let (top, parts) =
+            rayon::join(|| top_level_pass(data), || self.decode_chunks(data, chunks));
+        let Some(parts) = parts? else {
+            return Ok(false);
+        };
         let Some(top) = top? else {
             return Ok(false);
         };
@@ -255,6 +295,64 @@ impl<'o> State<'o> {
         }
         self.parts = parts;
         Ok(true)
+    }
+
+    /// Schemas and channels from the summary.
+    fn channels_from(&mut self, summary: &mcap::Summary) -> Result<(), IngestErrorKind> {
+        let mut schemas: Vec<_> = summary.schemas.values().collect();
+        schemas.sort_by_key(|s| s.id);
+        for s in schemas {
+            self.schemas
+                .entry(s.id)
+                .or_insert_with(|| (s.name.clone(), s.encoding.clone(), s.data.to_vec()));
+        }
+        let mut channels: Vec<_> = summary.channels.values().collect();
+        channels.sort_by_key(|c| c.id);
+        for c in channels {
+            self.add_channel(mcap::records::Channel {
+                id: c.id,
+                schema_id: c.schema.as_ref().map_or(0, |s| s.id),
+                topic: c.topic.clone(),
+                message_encoding: c.message_encoding.clone(),
+                metadata: c.metadata.clone(),
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Decompresses and decodes the chunk records `chunks` (start, end) of `data` on the rayon
+    /// pool, one [`Part`] each, in file order. `None`: the file needs the sequential pass.
+    fn decode_chunks(
+        &self,
+        data: &[u8],
+        chunks: &[(usize, usize)],
+    ) -> Result<Option<Vec<Part>>, IngestErrorKind> {
+        let known: Vec<u16> = self.channels.keys().copied().collect();
+        let dec = &self.dec;
+        let results = chunks
+            .par_iter()
+            .map_init(
+                || Worker::new(dec.clone(), data.len()),
+                |w, &(start, end)| w.chunk(&data[start..end], start, &known),
+            )
+            .collect::<Vec<Result<Part, ChunkErr>>>();
+        // Chunk errors first: the sequential pass meets them before the data section's CRC.
+        let mut parts = Vec::with_capacity(results.len());
+        for r in results {
+            match r {
+                Ok(p) => parts.push(p),
+                Err(ChunkErr::Fallback) => return Ok(None),
+                Err(ChunkErr::Kind(k)) => return Err(k),
+                Err(ChunkErr::Msg(e)) => {
+                    let before: u64 = parts.iter().map(|p: &Part| p.count_of(e.channel)).sum();
+                    return Err(self.msg_error(MsgError {
+                        index: before + e.index,
+                        ..e
+                    }));
+                }
+            }
+        }
+        Ok(Some(parts))
     }
 
     /// With a summary, every channel is known up front: several candidates for a role without

@@ -14,6 +14,7 @@ pub mod commonroad;
 pub mod detect;
 pub mod highd;
 pub mod mcap;
+pub mod mcap_ranged;
 pub mod ros2;
 pub mod table;
 

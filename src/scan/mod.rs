@@ -48,12 +48,14 @@ mod dedup;
 pub mod evaluate;
 pub mod events;
 pub mod exposure;
+pub mod manifest;
 mod model;
 mod pair;
 pub mod report;
 mod scorer;
 pub mod scripted;
 pub mod severity;
+pub mod shard;
 
 pub use events::{AlertGrouper, AlertRun, Event, EventKind};
 pub use model::MlcpScorer;

@@ -2,7 +2,8 @@
 //! aligned by name) and the logs they read into the `frames` table.
 
 use super::SqlError;
-use crate::ingest::{read_log, ReadOptions};
+use crate::ingest::ReadOptions;
+use crate::storage::input::read_location;
 use polars::prelude::*;
 use rayon::prelude::*;
 use std::fs::File;
@@ -46,6 +47,32 @@ impl ScanTables {
             events: stack(events, "events")?,
             logs: stack(logs, "logs")?,
         })
+    }
+
+    /// Names the scans in the `scan` column by `(folder, name)` pairs (a scan fetched or
+    /// stacked into a temporary folder is named by the location the user gave).
+    pub fn rename_scans(&mut self, names: &[(String, String)]) -> Result<(), SqlError> {
+        for df in [&mut self.events, &mut self.logs] {
+            let Ok(col) = df.column("scan") else {
+                continue;
+            };
+            let renamed: Vec<Option<String>> = col
+                .str()
+                .map_err(|e| SqlError::Mismatch(e.to_string()))?
+                .iter()
+                .map(|v| {
+                    v.map(|v| {
+                        names
+                            .iter()
+                            .find(|(dir, _)| dir == v)
+                            .map_or(v.to_string(), |(_, n)| n.clone())
+                    })
+                })
+                .collect();
+            df.with_column(Column::new("scan".into(), renamed))
+                .map_err(|e| SqlError::Mismatch(e.to_string()))?;
+        }
+        Ok(())
     }
 
     /// `(scan folder, log path)` of every log the scans read without error.
@@ -170,7 +197,7 @@ pub fn load_frames(
     let parts: Vec<DataFrame> = logs
         .par_iter()
         .filter_map(|(_, log)| {
-            let frame = match read_log(Path::new(log), &ReadOptions::default()) {
+            let frame = match read_location(log, &ReadOptions::default()) {
                 Ok(l) => l.frame,
                 Err(e) => {
                     skipped(log, &e.to_string());
