@@ -68,6 +68,9 @@ pub enum Command {
     /// `--json` gives one JSON object per line (topic, log_time, publish_time, sequence,
     /// message). NaN and infinities are the strings "nan", "inf", "-inf".
     Cat(commands::cat::CatArgs),
+    /// List the inputs under files, folders and object-store prefixes as `scan` takes them
+    /// (optionally one `--shard I/N`), without reading them: one line per input, or JSON lines.
+    Ls(commands::ls::LsArgs),
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@ pub mod convert;
 pub mod eval;
 pub mod generate;
 pub mod inspect;
+pub mod ls;
 pub mod model;
 pub mod query;
 pub mod report;
@@ -100,5 +101,6 @@ pub fn dispatch(ctx: &Ctx, command: &Command) -> anyhow::Result<Outcome> {
         Command::Query(a) => query::run(ctx, a),
         Command::Model(a) => model::run(ctx, a),
         Command::Cat(a) => cat::run(ctx, a),
+        Command::Ls(a) => ls::run(ctx, a),
     }
 }
