@@ -14,6 +14,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::atomic::{AtomicU16, Ordering};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_mlcp-audit");
@@ -200,21 +201,23 @@ fn manifest(out: &Path) -> BTreeMap<String, (usize, BTreeSet<String>)> {
     seen
 }
 
-fn plain_scan(work: &Path) -> PathBuf {
-    let out = work.join("plain");
-    let r = Command::new(BIN)
-        .arg("scan")
-        .args(inputs())
-        .args(["--ttc", "2.5", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        matches!(r.status.code(), Some(0 | 3)),
-        "plain scan:\n{}",
-        text(&r)
-    );
-    out
+/// The events of one plain (unsharded) `scan` of the inputs, run once per test binary.
+fn plain_events() -> &'static str {
+    static EVENTS: OnceLock<String> = OnceLock::new();
+    EVENTS.get_or_init(|| {
+        let work = tempfile::tempdir().unwrap();
+        let out = work.path().join("plain");
+        let r = Command::new(BIN)
+            .arg("scan")
+            .args(inputs())
+            .args(["--ttc", "2.5", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let done = matches!(r.status.code(), Some(0 | 3));
+        assert!(done, "plain scan:\n{}", text(&r));
+        events(&out)
+    })
 }
 
 /// The `mlcp-audit scan … --shard` processes writing into `out`, with their parents (Ray workers).
@@ -270,7 +273,7 @@ fn assert_each_once(out: &Path, expect_logs: usize) {
 #[ignore = "needs Ray (MLCP_RAY_PYTHON) and unshare: run by .ci/run with --ignored"]
 fn ray_fleet_scan_equals_plain_scan_and_survives_a_killed_worker() {
     let work = tempfile::tempdir().unwrap();
-    let expected = events(&plain_scan(work.path()));
+    let expected = plain_events();
     let n_logs = manifest_free_count();
     let cluster = Cluster::start();
 
@@ -331,7 +334,7 @@ fn ray_fleet_scan_equals_plain_scan_and_survives_a_killed_worker() {
 #[ignore = "needs Ray (MLCP_RAY_PYTHON) and unshare: run by .ci/run with --ignored"]
 fn ray_shard_that_fails_for_good_fails_the_driver_and_a_rerun_resumes() {
     let work = tempfile::tempdir().unwrap();
-    let expected = events(&plain_scan(work.path()));
+    let expected = plain_events();
     let n_logs = manifest_free_count();
     let cluster = Cluster::start();
     let out = work.path().join("fleet");
