@@ -559,6 +559,7 @@ pub(super) fn summary_json(
             "elapsed_s": stats.elapsed_s,
             "logs_per_s": if stats.elapsed_s > 0.0 { stats.n_scanned as f64 / stats.elapsed_s } else { 0.0 },
             "jobs": stats.jobs,
+            "bytes_fetched_from_storage": crate::storage::remote::BYTES_FETCHED.load(std::sync::atomic::Ordering::Relaxed),
         },
     })
 }

@@ -2,13 +2,14 @@
 //! output under `--out` (a folder or a prefix in storage):
 //!
 //! ```text
-//! staging/part-IIII-of-NNNN/<hash>.{events,logs,traces}.parquet   each input's results
+//! staging/part-IIII-of-NNNN/<hash>.stage    each input's events, logs and traces tables
 //! manifest/part-IIII-of-NNNN.jsonl                                 one line per input
 //! events/part-IIII-of-NNNN.parquet, logs/…, traces/…, summary/….json
 //! ```
 //!
-//! Each input's results are written to its own staging files (whole files: a synced temporary
-//! file renamed, or one PUT) and only then is its manifest line appended and synced, so a killed
+//! Each input's results are written to its own staging file (three Parquet tables behind a small
+//! header, [`pack`]; written whole: a synced temporary file renamed, or one PUT) and only then is
+//! its manifest line appended and synced, so a killed
 //! run loses at most the inputs in flight. At the end the shard's part files are assembled from
 //! the staging files of every input of the shard (those scanned now and those a rerun skipped),
 //! each exactly once, and the manifest is rewritten with one line per input.
@@ -23,7 +24,7 @@ use crate::scan::manifest::{latest, Entry, Journal};
 use crate::scan::report::{events_frame_detailed, logs_frame_detailed, traces_frame};
 use crate::scan::shard::Shard;
 use crate::storage::input::{list_inputs, Input, Kind};
-use crate::storage::out::{parquet_bytes, parquet_frame, OutDir};
+use crate::storage::out::{parquet_bytes, parquet_frame, staging_parquet_bytes, OutDir};
 use anyhow::Context;
 use polars::prelude::*;
 use rayon::prelude::*;
@@ -31,12 +32,55 @@ use std::collections::HashSet;
 use std::sync::Mutex;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
-/// The three tables a scan writes per input.
+/// The three tables a scan writes per input, in staging files and part files alike.
 const TABLES: [&str; 3] = ["events", "logs", "traces"];
 
-/// Staging name stem of an input: the xxh3-64 of its location.
-fn stem(location: &str) -> String {
-    format!("{:016x}", xxhash_rust::xxh3::xxh3_64(location.as_bytes()))
+/// The staging file of an input: named by the xxh3-64 of its location.
+fn staging_name(part: &str, location: &str) -> String {
+    let h = xxhash_rust::xxh3::xxh3_64(location.as_bytes());
+    format!("staging/{part}/{h:016x}.stage")
+}
+
+/// First bytes of a staging file.
+const STAGE_MAGIC: &[u8; 8] = b"MLCPSTG1";
+
+/// The three tables of one input in one file: the magic, three little-endian u64 lengths, then
+/// the tables as Parquet.
+fn pack(frames: &[DataFrame; 3]) -> anyhow::Result<Vec<u8>> {
+    let blobs: Vec<Vec<u8>> = frames
+        .iter()
+        .map(staging_parquet_bytes)
+        .collect::<PolarsResult<_>>()?;
+    let mut out = Vec::with_capacity(32 + blobs.iter().map(Vec::len).sum::<usize>());
+    out.extend_from_slice(STAGE_MAGIC);
+    for b in &blobs {
+        out.extend_from_slice(&(b.len() as u64).to_le_bytes());
+    }
+    for b in blobs {
+        out.extend_from_slice(&b);
+    }
+    Ok(out)
+}
+
+/// The tables of a staging file ([`pack`]).
+fn unpack(data: &[u8]) -> anyhow::Result<Vec<DataFrame>> {
+    anyhow::ensure!(
+        data.len() >= 32 && data.starts_with(STAGE_MAGIC),
+        "not a staging file (it must start with {:?})",
+        std::str::from_utf8(STAGE_MAGIC).unwrap_or_default()
+    );
+    let mut at = 32usize;
+    let mut out = Vec::with_capacity(3);
+    for i in 0..3 {
+        let len = u64::from_le_bytes(data[8 + 8 * i..16 + 8 * i].try_into()?) as usize;
+        let blob = at
+            .checked_add(len)
+            .and_then(|end| data.get(at..end))
+            .context("the staging file is cut off")?;
+        out.push(parquet_frame(blob.to_vec())?);
+        at += len;
+    }
+    Ok(out)
 }
 
 /// What the manifest compares besides the content: the model and the settings.
@@ -90,11 +134,7 @@ pub fn run(ctx: &Ctx, args: &ScanArgs, shard: Shard) -> anyhow::Result<Outcome> 
     let (journal, old) = Journal::open(&out, &format!("manifest/{part}.jsonl"))?;
     let last = latest(&old);
     let staged: HashSet<String> = out.list(&format!("staging/{part}"))?.into_iter().collect();
-    let is_staged = |loc: &str| {
-        TABLES
-            .iter()
-            .all(|t| staged.contains(&format!("staging/{part}/{}.{t}.parquet", stem(loc))))
-    };
+    let is_staged = |loc: &str| staged.contains(&staging_name(&part, loc));
     let mut pool = rayon::ThreadPoolBuilder::new().stack_size(WORKER_STACK_BYTES);
     if let Some(j) = args.jobs {
         anyhow::ensure!(j > 0, "--jobs must be at least 1");
@@ -250,11 +290,8 @@ impl Job<'_> {
                 (frames, status.to_string(), Some(why.clone()))
             }
         };
-        let s = stem(&input.name);
-        for (t, df) in TABLES.iter().zip(&frames) {
-            let rel = format!("staging/{}/{s}.{t}.parquet", self.part);
-            self.out.put(&rel, &parquet_bytes(df)?)?;
-        }
+        self.out
+            .put(&staging_name(self.part, &input.name), &pack(&frames)?)?;
         let entry = Entry {
             location: input.name.clone(),
             size: input.size,
@@ -278,18 +315,11 @@ impl Job<'_> {
 /// their order) and written as the shard's part files.
 fn assemble(out: &OutDir, part: &str, entries: &[Entry]) -> anyhow::Result<[DataFrame; 3]> {
     let read = |e: &Entry| -> anyhow::Result<Vec<DataFrame>> {
-        TABLES
-            .iter()
-            .map(|t| {
-                let rel = format!("staging/{part}/{}.{t}.parquet", stem(&e.location));
-                let bytes = out
-                    .get(&rel)?
-                    .with_context(|| format!("{} is missing: rerun the shard", out.shown(&rel)))?;
-                anyhow::Context::with_context(parquet_frame(bytes), || {
-                    format!("reading {}", out.shown(&rel))
-                })
-            })
-            .collect()
+        let rel = staging_name(part, &e.location);
+        let bytes = out
+            .get(&rel)?
+            .with_context(|| format!("{} is missing: rerun the shard", out.shown(&rel)))?;
+        unpack(&bytes).with_context(|| format!("reading {}", out.shown(&rel)))
     };
     let staged: Vec<Vec<DataFrame>> = entries
         .par_iter()
@@ -366,4 +396,32 @@ fn totals_of(tables: &[DataFrame; 3]) -> anyhow::Result<Totals> {
         distance_km: sum("distance_km")?,
         driven_s: sum("driven_s")?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn staging_files_round_trip_and_reject_damage() {
+        let frames = [
+            df!("log" => ["a"], "event" => [1u64]).unwrap(),
+            df!("log" => ["a"], "status" => ["ok"]).unwrap(),
+            df!("log" => Vec::<String>::new()).unwrap(),
+        ];
+        let packed = pack(&frames).unwrap();
+        let back = unpack(&packed).unwrap();
+        for (a, b) in frames.iter().zip(&back) {
+            assert!(a.equals(b));
+        }
+        assert!(unpack(&packed[..packed.len() - 10]).is_err());
+        assert!(unpack(b"not a staging file at all, no........").is_err());
+    }
+
+    #[test]
+    fn staging_names_differ_by_location() {
+        let a = staging_name("part-0000-of-0002", "s3://b/x.mcap");
+        assert!(a.starts_with("staging/part-0000-of-0002/") && a.ends_with(".stage"));
+        assert_ne!(a, staging_name("part-0000-of-0002", "s3://b/y.mcap"));
+    }
 }

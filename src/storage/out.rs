@@ -168,6 +168,18 @@ pub fn parquet_bytes(df: &DataFrame) -> PolarsResult<Vec<u8>> {
     Ok(buf.into_inner())
 }
 
+/// A data frame as Parquet bytes for a short-lived staging file: LZ4, no column statistics
+/// (their distinct counts cost more than the scan of a small log in a debug build).
+pub fn staging_parquet_bytes(df: &DataFrame) -> PolarsResult<Vec<u8>> {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    let mut df = df.clone();
+    ParquetWriter::new(&mut buf)
+        .with_compression(ParquetCompression::Lz4Raw)
+        .with_statistics(StatisticsOptions::empty())
+        .finish(&mut df)?;
+    Ok(buf.into_inner())
+}
+
 /// Parquet bytes as a data frame.
 pub fn parquet_frame(data: Vec<u8>) -> PolarsResult<DataFrame> {
     ParquetReader::new(std::io::Cursor::new(data)).finish()

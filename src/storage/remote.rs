@@ -123,9 +123,49 @@ fn describe(e: &object_store::Error) -> String {
                 }
                 src = c.source();
             }
-            redact(&s)
+            redact(&one_line(&s))
         }
     }
+}
+
+/// A message on one line: an S3 or Azure XML error body shortened to its code and message.
+fn one_line(s: &str) -> String {
+    let tag = |t: &str| {
+        let open = format!("<{t}>");
+        let from = s.find(&open)? + open.len();
+        let to = s[from..].find(&format!("</{t}>"))? + from;
+        Some(
+            s[from..to]
+                .trim_start_matches("<![CDATA[")
+                .trim_end_matches("]]>")
+                .trim()
+                .to_string(),
+        )
+    };
+    let head = s.find("<?xml").map_or(s, |i| &s[..i]);
+    let mut out: String = head.split_whitespace().collect::<Vec<_>>().join(" ");
+    if let Some(code) = tag("Code") {
+        out = format!("{} {code}", out.trim_end_matches(':'));
+        if let Some(m) = tag("Message") {
+            out = format!("{out}: {m}");
+        }
+    }
+    out
+}
+
+/// True when the environment names AWS credentials of some kind (keys, a web identity, a
+/// container role, or unsigned requests); otherwise `object_store` asks the instance metadata
+/// service.
+fn aws_credentials_in_env() -> bool {
+    [
+        "AWS_ACCESS_KEY_ID",
+        "AWS_WEB_IDENTITY_TOKEN_FILE",
+        "AWS_CONTAINER_CREDENTIALS_RELATIVE_URI",
+        "AWS_CONTAINER_CREDENTIALS_FULL_URI",
+        "AWS_SKIP_SIGNATURE",
+    ]
+    .iter()
+    .any(|v| std::env::var_os(v).is_some())
 }
 
 impl Remote {
@@ -197,7 +237,15 @@ impl Remote {
     }
 
     fn err(&self, e: &object_store::Error) -> StorageError {
-        StorageError::new(&self.display(), describe(e))
+        let mut msg = describe(e);
+        if self.base.starts_with("s3://") && !aws_credentials_in_env() {
+            msg = format!(
+                "no AWS credentials: none in the environment (AWS_ACCESS_KEY_ID and \
+                 AWS_SECRET_ACCESS_KEY, AWS_WEB_IDENTITY_TOKEN_FILE, container credentials) and \
+                 none from the instance metadata service ({msg})"
+            );
+        }
+        StorageError::new(&self.display(), msg)
     }
 
     /// The object's metadata; `None` when there is no object at this key.
@@ -280,6 +328,33 @@ impl Remote {
 pub struct RangedObject<'a> {
     pub remote: &'a Remote,
     pub size: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn xml_error_bodies_become_one_line() {
+        let s = "Error performing list request: Server returned 404 Not Found: <?xml version=\"1.0\"?>\n<Error>\n  <Code>NoSuchBucket</Code>\n  <Message><![CDATA[The specified bucket does not exist]]></Message>\n</Error>";
+        assert_eq!(
+            one_line(s),
+            "Error performing list request: Server returned 404 Not Found NoSuchBucket: The specified bucket does not exist"
+        );
+        assert_eq!(one_line("a\n  b"), "a b");
+    }
+
+    #[test]
+    fn urls_name_bucket_and_key() {
+        let r = Remote::parse("s3://bucket/a/b/").unwrap();
+        assert_eq!(r.display(), "s3://bucket/a/b");
+        assert_eq!(r.join("c.mcap").display(), "s3://bucket/a/b/c.mcap");
+        assert_eq!(r.with_key("x").display(), "s3://bucket/x");
+        assert!(Remote::parse("s3:///k")
+            .unwrap_err()
+            .to_string()
+            .contains("no bucket"));
+    }
 }
 
 impl crate::ingest::mcap_ranged::RangeSource for RangedObject<'_> {

@@ -59,7 +59,16 @@ fn with_camera(bag: &[u8], chunk: u64, summary: bool) -> Vec<u8> {
         message_encoding: "raw".into(),
         metadata: BTreeMap::new(),
     });
-    let blob = vec![7u8; 8192];
+    // Incompressible (as images are): a pseudo-random byte sequence.
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    let blob: Vec<u8> = (0..8192)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u8
+        })
+        .collect();
     let mut seq = 0u32;
     for (i, m) in mcap::MessageStream::new(bag).unwrap().enumerate() {
         let m = m.unwrap();
@@ -80,7 +89,6 @@ fn with_camera(bag: &[u8], chunk: u64, summary: bool) -> Vec<u8> {
         }
     }
     w.finish().unwrap();
-    drop(w.flush());
     w.into_inner().into_inner()
 }
 
