@@ -116,10 +116,11 @@ fn many_small_logs(c: &mut Criterion) {
         .save(&model_path)
         .expect("save model");
     let args = ScanArgs {
-        paths: vec![logs],
+        paths: vec![logs.display().to_string()],
         model: Some(model_path),
         ttc: None,
-        out: dir.path().join("out"),
+        out: dir.path().join("out").display().to_string(),
+        shard: None,
         ego: None,
         threshold: None,
         jobs: None,

@@ -12,9 +12,14 @@ use std::path::Path;
 /// Bytes of an object that can be fetched by range (one request per range, in parallel).
 pub trait RangeSource: Sync {
     /// The object's size in bytes.
-    fn len(&self) -> u64;
+    fn size(&self) -> u64;
     /// The bytes of each range, in order. The error names no credentials.
     fn fetch(&self, ranges: &[Range<u64>]) -> Result<Vec<bytes::Bytes>, String>;
+    /// The bytes of one range.
+    fn fetch_one(&self, range: Range<u64>) -> Result<bytes::Bytes, String> {
+        let mut v = self.fetch(std::slice::from_ref(&range))?;
+        v.pop().ok_or_else(|| format!("no bytes for {range:?}"))
+    }
 }
 
 /// Bytes read from the end first: the footer, and with it most summaries.
@@ -31,11 +36,11 @@ pub fn read_ranged(
     opts: &ReadOptions,
 ) -> Result<Log, IngestError> {
     let err = |k: IngestErrorKind| IngestError::new(name, k);
-    let len = src.len();
+    let len = src.size();
     let io = |e: String| err(IngestErrorKind::Io(std::io::Error::other(e)));
     let whole = |src: &dyn RangeSource| -> Result<Log, IngestError> {
-        let all = src.fetch(&[0..len]).map_err(io)?;
-        read_bytes(name, &all[0], opts)
+        let all = src.fetch_one(0..len).map_err(io)?;
+        read_bytes(name, &all, opts)
     };
     if len < TAIL_BYTES + HEAD_BYTES {
         return whole(src);
@@ -61,8 +66,8 @@ pub fn read_ranged(
     data[..HEAD_BYTES as usize].copy_from_slice(&got[0]);
     let tail_from = len - TAIL_BYTES;
     if summary_start < tail_from {
-        let more = src.fetch(&[summary_start..tail_from]).map_err(io)?;
-        data[summary_start as usize..tail_from as usize].copy_from_slice(&more[0]);
+        let more = src.fetch_one(summary_start..tail_from).map_err(io)?;
+        data[summary_start as usize..tail_from as usize].copy_from_slice(&more);
     }
     data[tail_from as usize..].copy_from_slice(&got[1]);
     let Some(summary) = mcap::Summary::read(&data).ok().flatten() else {

@@ -116,11 +116,11 @@ impl Input {
         // The first 4 KiB tell most formats (magic bytes, a header row); 64 KiB otherwise.
         let mut found = Ok(None);
         for n in [FIRST_BYTES, HEAD_BYTES] {
-            let head = match r.get_ranges(&[0..self.size.min(n)]) {
+            let head = match r.get_range(0..self.size.min(n)) {
                 Ok(h) => h,
                 Err(e) => return Kind::Error(e.message),
             };
-            found = detect_head(&head[0]);
+            found = detect_head(&head);
             if !matches!(found, Ok(None)) || self.size <= n {
                 break;
             }

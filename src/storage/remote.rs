@@ -308,6 +308,13 @@ impl Remote {
         Ok(got)
     }
 
+    /// The bytes of one range.
+    pub fn get_range(&self, range: Range<u64>) -> Result<Bytes, StorageError> {
+        let mut v = self.get_ranges(std::slice::from_ref(&range))?;
+        v.pop()
+            .ok_or_else(|| StorageError::new(&self.display(), format!("no bytes for {range:?}")))
+    }
+
     /// Writes the object whole (a PUT: readers see the old object or the new one).
     pub fn put(&self, data: Vec<u8>) -> Result<(), StorageError> {
         block_on(self.store.put(&self.path(), PutPayload::from(data)))
@@ -328,6 +335,16 @@ impl Remote {
 pub struct RangedObject<'a> {
     pub remote: &'a Remote,
     pub size: u64,
+}
+
+impl crate::ingest::mcap_ranged::RangeSource for RangedObject<'_> {
+    fn size(&self) -> u64 {
+        self.size
+    }
+
+    fn fetch(&self, ranges: &[Range<u64>]) -> Result<Vec<Bytes>, String> {
+        self.remote.get_ranges(ranges).map_err(|e| e.to_string())
+    }
 }
 
 #[cfg(test)]
@@ -354,15 +371,5 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("no bucket"));
-    }
-}
-
-impl crate::ingest::mcap_ranged::RangeSource for RangedObject<'_> {
-    fn len(&self) -> u64 {
-        self.size
-    }
-
-    fn fetch(&self, ranges: &[Range<u64>]) -> Result<Vec<Bytes>, String> {
-        self.remote.get_ranges(ranges).map_err(|e| e.to_string())
     }
 }

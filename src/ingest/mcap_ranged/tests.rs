@@ -13,7 +13,7 @@ struct Mem {
 }
 
 impl RangeSource for Mem {
-    fn len(&self) -> u64 {
+    fn size(&self) -> u64 {
         self.data.len() as u64
     }
 
@@ -105,7 +105,7 @@ fn read_both(data: Vec<u8>) -> (Log, Log, u64, u64) {
         whole,
         ranged,
         src.fetched.load(Ordering::Relaxed),
-        src.len(),
+        src.size(),
     )
 }
 
