@@ -116,20 +116,11 @@ fn many_small_logs(c: &mut Criterion) {
         .save(&model_path)
         .expect("save model");
     let args = ScanArgs {
-        paths: vec![logs.display().to_string()],
         model: Some(model_path),
-        ttc: None,
-        out: dir.path().join("out").display().to_string(),
-        shard: None,
-        ego: None,
-        threshold: None,
-        jobs: None,
-        ego_topic: None,
-        objects_topic: None,
-        fault_config: None,
-        scan_config: None,
-        ego_size: None,
-        classes: None,
+        ..ScanArgs::new(
+            vec![logs.display().to_string()],
+            dir.path().join("out").display().to_string(),
+        )
     };
     let ctx = Ctx { verbosity: 0 };
     let mut g = c.benchmark_group("scan_command");

@@ -94,6 +94,29 @@ pub struct ScanArgs {
     pub classes: Option<ClassList>,
 }
 
+impl ScanArgs {
+    /// The arguments of `scan PATHS… --out OUT` with every other flag at its default (for
+    /// benchmarks and examples that run the command as a library call).
+    pub fn new(paths: Vec<String>, out: String) -> ScanArgs {
+        ScanArgs {
+            paths,
+            model: None,
+            ttc: None,
+            out,
+            shard: None,
+            ego: None,
+            threshold: None,
+            jobs: None,
+            ego_topic: None,
+            objects_topic: None,
+            fault_config: None,
+            scan_config: None,
+            ego_size: None,
+            classes: None,
+        }
+    }
+}
+
 /// The scorer and what the summary says about it.
 pub(super) struct ScorerChoice {
     pub(super) scorer: Box<dyn WindowScorer>,
