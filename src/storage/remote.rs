@@ -123,9 +123,49 @@ fn describe(e: &object_store::Error) -> String {
                 }
                 src = c.source();
             }
-            redact(&s)
+            redact(&one_line(&s))
         }
     }
+}
+
+/// A message on one line: an S3 or Azure XML error body shortened to its code and message.
+fn one_line(s: &str) -> String {
+    let tag = |t: &str| {
+        let open = format!("<{t}>");
+        let from = s.find(&open)? + open.len();
+        let to = s[from..].find(&format!("</{t}>"))? + from;
+        Some(
+            s[from..to]
+                .trim_start_matches("<![CDATA[")
+                .trim_end_matches("]]>")
+                .trim()
+                .to_string(),
+        )
+    };
+    let head = s.find("<?xml").map_or(s, |i| &s[..i]);
+    let mut out: String = head.split_whitespace().collect::<Vec<_>>().join(" ");
+    if let Some(code) = tag("Code") {
+        out = format!("{} {code}", out.trim_end_matches(':'));
+        if let Some(m) = tag("Message") {
+            out = format!("{out}: {m}");
+        }
+    }
+    out
+}
+
+/// True when the environment names AWS credentials of some kind (keys, a web identity, a
+/// container role, or unsigned requests); otherwise `object_store` asks the instance metadata
+/// service.
+fn aws_credentials_in_env() -> bool {
+    [
+        "AWS_ACCESS_KEY_ID",
+        "AWS_WEB_IDENTITY_TOKEN_FILE",
+        "AWS_CONTAINER_CREDENTIALS_RELATIVE_URI",
+        "AWS_CONTAINER_CREDENTIALS_FULL_URI",
+        "AWS_SKIP_SIGNATURE",
+    ]
+    .iter()
+    .any(|v| std::env::var_os(v).is_some())
 }
 
 impl Remote {
@@ -197,7 +237,15 @@ impl Remote {
     }
 
     fn err(&self, e: &object_store::Error) -> StorageError {
-        StorageError::new(&self.display(), describe(e))
+        let mut msg = describe(e);
+        if self.base.starts_with("s3://") && !aws_credentials_in_env() {
+            msg = format!(
+                "no AWS credentials: none in the environment (AWS_ACCESS_KEY_ID and \
+                 AWS_SECRET_ACCESS_KEY, AWS_WEB_IDENTITY_TOKEN_FILE, container credentials) and \
+                 none from the instance metadata service ({msg})"
+            );
+        }
+        StorageError::new(&self.display(), msg)
     }
 
     /// The object's metadata; `None` when there is no object at this key.
@@ -260,6 +308,13 @@ impl Remote {
         Ok(got)
     }
 
+    /// The bytes of one range.
+    pub fn get_range(&self, range: Range<u64>) -> Result<Bytes, StorageError> {
+        let mut v = self.get_ranges(std::slice::from_ref(&range))?;
+        v.pop()
+            .ok_or_else(|| StorageError::new(&self.display(), format!("no bytes for {range:?}")))
+    }
+
     /// Writes the object whole (a PUT: readers see the old object or the new one).
     pub fn put(&self, data: Vec<u8>) -> Result<(), StorageError> {
         block_on(self.store.put(&self.path(), PutPayload::from(data)))
@@ -283,11 +338,38 @@ pub struct RangedObject<'a> {
 }
 
 impl crate::ingest::mcap_ranged::RangeSource for RangedObject<'_> {
-    fn len(&self) -> u64 {
+    fn size(&self) -> u64 {
         self.size
     }
 
     fn fetch(&self, ranges: &[Range<u64>]) -> Result<Vec<Bytes>, String> {
         self.remote.get_ranges(ranges).map_err(|e| e.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn xml_error_bodies_become_one_line() {
+        let s = "Error performing list request: Server returned 404 Not Found: <?xml version=\"1.0\"?>\n<Error>\n  <Code>NoSuchBucket</Code>\n  <Message><![CDATA[The specified bucket does not exist]]></Message>\n</Error>";
+        assert_eq!(
+            one_line(s),
+            "Error performing list request: Server returned 404 Not Found NoSuchBucket: The specified bucket does not exist"
+        );
+        assert_eq!(one_line("a\n  b"), "a b");
+    }
+
+    #[test]
+    fn urls_name_bucket_and_key() {
+        let r = Remote::parse("s3://bucket/a/b/").unwrap();
+        assert_eq!(r.display(), "s3://bucket/a/b");
+        assert_eq!(r.join("c.mcap").display(), "s3://bucket/a/b/c.mcap");
+        assert_eq!(r.with_key("x").display(), "s3://bucket/x");
+        assert!(Remote::parse("s3:///k")
+            .unwrap_err()
+            .to_string()
+            .contains("no bucket"));
     }
 }
