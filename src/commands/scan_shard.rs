@@ -182,7 +182,8 @@ pub fn run(ctx: &Ctx, args: &ScanArgs, shard: Shard) -> anyhow::Result<Outcome> 
         fault: &fault,
         journal: &journal,
     };
-    let todo = classified_todo(todo);
+    // On the worker pool (large stacks): Polars' readers are stack-hungry.
+    let todo = pool.install(|| classified_todo(todo));
     let done: Vec<Entry> = pool.install(|| {
         todo.par_iter()
             .map(|(input, kind, cid)| {
@@ -206,7 +207,7 @@ pub fn run(ctx: &Ctx, args: &ScanArgs, shard: Shard) -> anyhow::Result<Outcome> 
             .copied()
             .unwrap_or(usize::MAX)
     });
-    let tables = assemble(&out, &part, &entries)?;
+    let tables = pool.install(|| assemble(&out, &part, &entries))?;
     let stats = RunStats {
         elapsed_s: started.elapsed().as_secs_f64(),
         n_scanned,
