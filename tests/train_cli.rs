@@ -59,7 +59,7 @@ fn trains_a_model_with_card_and_reproduces_it_exactly() {
     assert!(stdout.contains("F1"), "{stdout}");
     let model = Mlcp::load(&out).expect("model loads");
     assert_eq!(model.spec().n_features(), 165);
-    assert_eq!(model.forest().n_trees(), 40);
+    assert_eq!(model.forest().expect("a forest").n_trees(), 40);
     let card = model.card();
     assert_eq!(card.data.sha256.len(), 64);
     assert_eq!(card.data.n_paths, 490);

@@ -10,6 +10,7 @@ use crate::mlcp::corpus::{self, CorpusFormat, Part};
 use crate::mlcp::data::{build_windows, read_paths, PathMeta, PathType, WindowSet};
 use crate::mlcp::dtw_svm::DtwSvmParams;
 use crate::mlcp::experiments::{core_vs, lead_time, table1, Lineup};
+use crate::mlcp::lstm_net::LstmParams;
 use crate::mlcp::transfer::{self, Labels, Sweep};
 use crate::mlcp::{report, transfer_report, ForestParams, Mlcp, ModelSource};
 use crate::scan::MlcpScorer;
@@ -54,6 +55,11 @@ pub struct EvalArgs {
     /// `transfer`: read the corpus's CSV or its MCAP files.
     #[arg(long, value_enum, default_value = "csv")]
     pub corpus_format: CorpusFormat,
+    /// `transfer`: choose the model's alert threshold on the corpus's validation part (the best
+    /// recall ≥ 1 s at or below the TTC rule's near-miss rate there), then score `--part` with
+    /// it, instead of the model's stored threshold.
+    #[arg(long)]
+    pub threshold_from_validation: bool,
     /// Which experiment to run.
     #[arg(long, value_enum, default_value = "all")]
     pub experiment: Experiment,
@@ -81,6 +87,10 @@ pub struct EvalArgs {
     /// Leave the SVM with the DTW kernel out of Table I and the lead-time curve.
     #[arg(long)]
     pub no_dtw_svm: bool,
+    /// Leave the LSTM out of Table I and the lead-time curve (builds without the `lstm`
+    /// feature always leave it out).
+    #[arg(long)]
+    pub no_lstm: bool,
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
@@ -120,6 +130,10 @@ pub fn run(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         linfa_backends: !args.no_linfa_forests,
         svm: SvmParams::default(),
         dtw_svm: (!args.no_dtw_svm).then(|| DtwSvmParams {
+            seed: args.seed,
+            ..Default::default()
+        }),
+        lstm: (cfg!(feature = "lstm") && !args.no_lstm).then(|| LstmParams {
             seed: args.seed,
             ..Default::default()
         }),
@@ -243,7 +257,17 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         .load()
         .with_context(|| format!("loading the model: {source}"))?
         .model;
-    let threshold = model.threshold();
+    let scorer = MlcpScorer::new(model);
+    let fault = crate::fault::FaultConfig::default();
+    let mut threshold = scorer.model().threshold();
+    if args.threshold_from_validation {
+        let val = corpus::load(&args.corpus, Part::Validation, args.corpus_format)?;
+        threshold = transfer::choose_threshold(&val, &scorer, &Sweep::default(), &fault)?;
+        ctx.note(format!(
+            "threshold {threshold:.2} chosen on the {} validation logs",
+            val.len()
+        ));
+    }
     let logs = corpus::load(&args.corpus, args.part, args.corpus_format)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
@@ -261,8 +285,6 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         format: &format,
         model: &name,
     };
-    let scorer = MlcpScorer::new(model);
-    let fault = crate::fault::FaultConfig::default();
     let t = transfer::run(
         &logs,
         &scorer,

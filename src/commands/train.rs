@@ -4,7 +4,8 @@
 use super::{Ctx, Outcome};
 use crate::features::FeatureSpec;
 use crate::mlcp::data::{build_windows, data_hash, read_paths};
-use crate::mlcp::training::{split_windows, train_model, TrainConfig, DEFAULT_FRACTIONS};
+use crate::mlcp::seq_training::{train_family, Family};
+use crate::mlcp::training::{split_windows, TrainConfig, DEFAULT_FRACTIONS};
 use crate::mlcp::{Backend, ForestParams, Mlcp};
 use anyhow::Context;
 use serde::Deserialize;
@@ -57,6 +58,10 @@ pub struct TrainArgs {
     /// False-alert rate on negative windows the stored threshold bounds (α).
     #[arg(long, value_name = "RATE", default_value_t = 0.01)]
     pub alert_fpr: f64,
+    /// Which detector: the random forest, the SVM with a DTW kernel, or the LSTM (training an
+    /// LSTM needs a build with `--features lstm`; every build loads all three).
+    #[arg(long, value_enum, default_value = "forest")]
+    pub family: Family,
 }
 
 /// Hyperparameters a `--config` TOML file may set.
@@ -116,6 +121,9 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     }
     if let Some(cfg) = &args.config {
         c.push_str(&format!(" --config {}", cfg.display()));
+    }
+    if args.family != Family::Forest {
+        c.push_str(&format!(" --family {}", args.family.as_str()));
     }
     c
 }
@@ -196,20 +204,20 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
             }
         }),
     };
-    ctx.note(format!(
-        "training {} trees ({:?})",
-        params.n_trees, params.backend
-    ));
-    let model = train_model(&cfg, &paths, set, &parts)?;
+    ctx.note(match args.family {
+        Family::Forest => format!("training {} trees ({:?})", params.n_trees, params.backend),
+        f => format!("training the {} detector", f.as_str()),
+    });
+    let model = train_family(args.family, &cfg, &paths, set, &parts)?;
     write_model(&model, &args.out)?;
     let c = model.card();
     let m = &c.metrics.test_majority;
     let t = &c.metrics.test_at_threshold;
     println!(
-        "model {} ({} trees, {} nodes, trained in {:.3} s)\n\
+        "model {} ({}, {} trees, {} nodes, trained in {:.3} s)\n\
          test (majority vote): recall {:.3} precision {:.3} F1 {:.3} balanced acc. {:.3} ROC-AUC {:.3}  [TP {} FP {} TN {} FN {}]\n\
          test (alert when score > {:.3}, false-alert bound {}): recall {:.3} precision {:.3} F1 {:.3} false-alert rate {:.4}",
-        args.out.display(), c.metrics.n_trees, c.metrics.n_nodes, c.metrics.train_time_s,
+        args.out.display(), model.family(), c.metrics.n_trees, c.metrics.n_nodes, c.metrics.train_time_s,
         m.recall, m.precision, m.f1, m.balanced_accuracy, m.roc_auc, m.tp, m.fp, m.tn, m.fn_,
         model.threshold(), args.alert_fpr, t.recall, t.precision, t.f1, t.false_alert_rate()
     );

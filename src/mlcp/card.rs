@@ -19,6 +19,13 @@ pub struct ModelCard {
     /// The exact command that reproduces it.
     pub command: String,
     pub spec: Option<FeatureSpec>,
+    /// The model family (`forest`, `dtw-svm`, `lstm`); absent on cards written before families.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family: Option<String>,
+    /// What the detector is (architecture, training settings), for the families without `params`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family_note: Option<String>,
+    /// The forest's settings (forests only).
     pub params: Option<ForestParams>,
     pub data: DataSummary,
     pub split: SplitSummary,
@@ -114,6 +121,9 @@ impl ModelCard {
                 p.backend, p.n_trees, p.max_depth, p.min_samples_leaf,
                 p.mtry.map_or("√features".to_string(), |m| m.to_string()), p.seed, self.metrics.n_nodes
             );
+        }
+        if let (Some(f), Some(note)) = (&self.family, &self.family_note) {
+            let _ = writeln!(s, "## Model\n\nFamily `{f}`. {note}.\n");
         }
         let d = &self.data;
         let _ = writeln!(

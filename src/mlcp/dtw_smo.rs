@@ -10,6 +10,7 @@
 
 use super::dtw::dtw;
 use super::ModelError;
+use serde::{Deserialize, Serialize};
 use smartcore::error::Failed;
 use smartcore::linalg::basic::matrix::DenseMatrix;
 use smartcore::svm::svc::{SVCParameters, SVC};
@@ -18,7 +19,7 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 /// `exp(−γ·DTW(a, b))` over windows of `step_dim` values per step.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DtwKernel {
     pub gamma: f64,
     pub band: usize,
@@ -84,7 +85,7 @@ pub struct SmoSettings {
 }
 
 /// A fitted decision function `bias + Σ coef_i K(x, support_i)`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fitted {
     /// Support vectors, row-major.
     pub support: Vec<f64>,
@@ -170,4 +171,76 @@ fn readback_error(f: &Fitted, k: &DtwKernel, x: &[f64], nf: usize, want: &[f64])
         .zip(want)
         .map(|(row, &w)| (decision(f, k, row, nf, &mut buf) - w).abs())
         .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Standardised-looking windows of 6 steps × 2: positives rise late in feature 0.
+    fn windows(n: usize, seed: u64) -> (Vec<f64>, Vec<u8>) {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            let pos = i % 2 == 0;
+            let at = rng.gen_range(2..5);
+            for s in 0..6 {
+                let rise = if pos && s >= at { 1.5 } else { 0.0 };
+                x.push(rise + rng.gen_range(-0.5..0.5));
+                x.push(rng.gen_range(-1.0..1.0));
+            }
+            y.push(pos as u8);
+        }
+        (x, y)
+    }
+
+    /// Our stored form, after a JSON round trip, scores fresh windows as smartcore's own
+    /// `decision_function` of the same fit does.
+    #[test]
+    fn stored_form_matches_smartcores_decision_function_on_new_windows() {
+        let (x, y) = windows(60, 1);
+        let k = DtwKernel {
+            gamma: 0.7,
+            band: 2,
+            step_dim: 2,
+        };
+        let s = SmoSettings {
+            c: 10.0,
+            tol: 1e-3,
+            epochs: 2,
+            seed: 5,
+        };
+        let fitted = fit(&x, &y, 12, k, &s).unwrap();
+        let stored: Fitted =
+            serde_json::from_str(&serde_json::to_string(&fitted).unwrap()).unwrap();
+        // smartcore's SVC fitted alike (same data, settings and seed), asked directly.
+        let xm = DenseMatrix::new(60, 12, x.clone(), false).unwrap();
+        let yv: Vec<i32> = y.iter().map(|&v| i32::from(v)).collect();
+        let params = SVCParameters::default()
+            .with_c(s.c)
+            .with_tol(s.tol)
+            .with_epoch(s.epochs)
+            .with_seed(Some(s.seed))
+            .with_kernel(SmoKernel {
+                k,
+                buf: RefCell::new(k.buffer(12)),
+                probe: Rc::new(RefCell::new(Probe::Dtw)),
+            });
+        let svc = SVC::fit(&xm, &yv, &params).unwrap();
+        let (xt, _) = windows(40, 2);
+        let want = svc
+            .decision_function(&DenseMatrix::new(40, 12, xt.clone(), false).unwrap())
+            .unwrap();
+        let mut buf = k.buffer(12);
+        let mut spread = 0.0f64;
+        for (row, w) in xt.chunks_exact(12).zip(&want) {
+            let ours = decision(&stored, &k, row, 12, &mut buf);
+            assert!((ours - w).abs() < 1e-9, "ours {ours} vs smartcore {w}");
+            spread = spread.max(w.abs());
+        }
+        // The comparison is not between zeros.
+        assert!(spread > 0.1, "{spread}");
+        assert!(!stored.coef.is_empty());
+    }
 }

@@ -16,6 +16,7 @@ use super::ModelError;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use smartcore::linalg::basic::matrix::DenseMatrix;
 use smartcore::linalg::traits::evd::EVDDecomposable;
 
@@ -23,7 +24,7 @@ use smartcore::linalg::traits::evd::EVDDecomposable;
 const GRAM_SAMPLE: usize = 200;
 
 /// DTW-SVM settings.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DtwSvmParams {
     /// Soft margin.
     pub c: f64,
@@ -56,7 +57,7 @@ impl Default for DtwSvmParams {
 }
 
 /// What fitting found: support vectors, γ and the kernel's definiteness on the Gram sample.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FitReport {
     pub train_windows: usize,
     pub n_support: usize,
@@ -70,8 +71,9 @@ pub struct FitReport {
     pub negative_mass: f64,
 }
 
-/// A fitted DTW-kernel SVM.
-#[derive(Clone, Debug, PartialEq)]
+/// A fitted DTW-kernel SVM: everything scoring needs, in our own serde form (the model file's
+/// `dtw_svm` field), scored with our kernel rather than through smartcore.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DtwSvm {
     pub params: DtwSvmParams,
     pub n_features: usize,
@@ -137,6 +139,41 @@ impl DtwSvm {
         })
     }
 
+    /// Checks a loaded SVM: shapes agree with each other and with `n_features`, values finite.
+    pub fn validate(&self, n_features: usize, step_dim: usize) -> Result<(), String> {
+        let f = &self.fitted;
+        let (nf, d) = (self.n_features, self.kernel.step_dim);
+        if nf != n_features || d != step_dim {
+            return Err(format!(
+                "DTW SVM windows are {nf} values in steps of {d}, the feature spec gives {n_features} in steps of {step_dim}"
+            ));
+        }
+        if d == 0 || nf % d != 0 || self.mean.len() != d || self.scale.len() != d {
+            return Err(format!(
+                "DTW SVM standardisation has {} means and {} scales for steps of {d}",
+                self.mean.len(),
+                self.scale.len()
+            ));
+        }
+        if f.coef.is_empty() || f.support.len() != f.coef.len() * nf {
+            return Err(format!(
+                "DTW SVM has {} support values for {} coefficients of {nf} features",
+                f.support.len(),
+                f.coef.len()
+            ));
+        }
+        let finite = [&f.support, &f.coef, &self.mean, &self.scale]
+            .iter()
+            .all(|v| v.iter().all(|x| x.is_finite()))
+            && f.bias.is_finite()
+            && self.kernel.gamma.is_finite()
+            && self.kernel.gamma > 0.0;
+        if !finite {
+            return Err("DTW SVM has a non-finite value or a non-positive gamma".into());
+        }
+        Ok(())
+    }
+
     /// Decision values (score) and alerts (decision > 0) for row-major windows, in parallel.
     pub fn decide(&self, x: &[f64]) -> Decisions {
         let nf = self.n_features;
@@ -179,6 +216,14 @@ fn check(
     if !y.contains(&0) || !y.contains(&1) {
         return bad("the training windows need both classes".into());
     }
+    if y.len().min(p.max_train) <= nf {
+        // smartcore 0.7's SVC then hands the kernel vectors of the wrong length (seen with 40
+        // windows of 165 features).
+        return bad(format!(
+            "{} training windows are too few for windows of {nf} features (need more than {nf})",
+            y.len().min(p.max_train)
+        ));
+    }
     if !(p.c > 0.0 && p.gamma_scale > 0.0 && p.tol > 0.0 && p.epochs > 0 && p.max_train > 1) {
         return bad(format!(
             "C, gamma scale, tolerance, epochs and max_train must be positive: {p:?}"
@@ -203,7 +248,7 @@ fn subsample(x: &[f64], y: &[u8], nf: usize, p: &DtwSvmParams) -> (Vec<f64>, Vec
 }
 
 /// Mean and 1/std of each step feature over every step of every window.
-fn step_standardisation(x: &[f64], d: usize) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn step_standardisation(x: &[f64], d: usize) -> (Vec<f64>, Vec<f64>) {
     let n = (x.len() / d).max(1) as f64;
     let mut mean = vec![0.0; d];
     for (j, v) in x.iter().enumerate() {

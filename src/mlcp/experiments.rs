@@ -5,6 +5,7 @@
 use super::baselines::{RssParams, SvmModel, SvmParams, TtcRule};
 use super::data::{PathMeta, WindowSet};
 use super::dtw_svm::{DtwSvm, DtwSvmParams};
+use super::lstm_net::LstmParams;
 use super::split::Part;
 use super::training::{split_windows, timed_fit, DEFAULT_FRACTIONS};
 use super::{Backend, ForestParams, Metrics, Mlcp, ModelError};
@@ -40,6 +41,8 @@ pub struct Lineup {
     pub svm: SvmParams,
     /// The SVM with a DTW kernel (`None`: left out).
     pub dtw_svm: Option<DtwSvmParams>,
+    /// The LSTM (`None`: left out; only fitted in builds with the `lstm` feature).
+    pub lstm: Option<LstmParams>,
     pub rss: RssParams,
 }
 
@@ -88,10 +91,35 @@ fn dtw_svm_row(
     })
 }
 
+#[cfg(feature = "lstm")]
+fn lstm_row(
+    spec: &FeatureSpec,
+    p: &LstmParams,
+    paths: &[PathMeta],
+    train: &WindowSet,
+    test: &WindowSet,
+) -> Result<ModelRow, ModelError> {
+    super::lstm::table_row(spec, p, paths, train, test)
+}
+
+#[cfg(not(feature = "lstm"))]
+fn lstm_row(
+    _: &FeatureSpec,
+    _: &LstmParams,
+    _: &[PathMeta],
+    _: &WindowSet,
+    _: &WindowSet,
+) -> Result<ModelRow, ModelError> {
+    Err(ModelError::Training(
+        "this build has no LSTM training: build with `--features lstm`".into(),
+    ))
+}
+
 /// Rows for every model of `lineup`, fitted on `train`, measured on `test`.
 pub fn compare(
     spec: &FeatureSpec,
     lineup: &Lineup,
+    paths: &[PathMeta],
     train: &WindowSet,
     test: &WindowSet,
 ) -> Result<Vec<ModelRow>, ModelError> {
@@ -134,6 +162,9 @@ pub fn compare(
     });
     if let Some(p) = &lineup.dtw_svm {
         rows.push(dtw_svm_row(spec, p, train, test)?);
+    }
+    if let Some(p) = &lineup.lstm {
+        rows.push(lstm_row(spec, p, paths, train, test)?);
     }
     let t0 = Instant::now();
     let ttc = TtcRule::fit(spec, &train.x, &train.y);
@@ -179,7 +210,7 @@ pub fn table1(
     model: Option<(&str, &Mlcp)>,
 ) -> Result<Table1, ModelError> {
     let (train, test) = train_test(paths, set, lineup.forest.seed);
-    let mut rows = compare(spec, lineup, &train, &test)?;
+    let mut rows = compare(spec, lineup, paths, &train, &test)?;
     if let Some((name, m)) = model {
         m.check_spec(spec)?;
         let scores = m.try_score_batch(&test.x, test.n_features)?;
@@ -230,7 +261,7 @@ pub fn lead_time(
                 lead_s: set.lead_s,
                 windows: set.len(),
                 skipped: set.skipped,
-                rows: compare(&spec, &lineup, &train, &test)?,
+                rows: compare(&spec, &lineup, paths, &train, &test)?,
             })
         })
         .collect()

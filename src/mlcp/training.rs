@@ -85,12 +85,11 @@ pub fn train_model(
     let card = ModelCard {
         name: cfg.name.clone(),
         tool_version: env!("CARGO_PKG_VERSION").into(),
-        task: format!(
-            "Imminent-collision MLCP: from {} s of the adversary's kinematics relative to the ego, predict whether it collides with the ego {} s after the window ends (cut-in by an adjacent-lane vehicle).",
-            cfg.spec.window_s, cfg.spec.lead_s
-        ),
+        task: task(&cfg.spec),
         command: cfg.command.clone(),
         spec: Some(cfg.spec.clone()),
+        family: None,
+        family_note: None,
         params: Some(cfg.params.clone()),
         data: data_summary(cfg, paths, set),
         split: split_summary(paths, set, parts, cfg),
@@ -114,7 +113,15 @@ pub fn train_model(
     Mlcp::new(cfg.spec.clone(), forest, threshold, card)
 }
 
-fn data_summary(cfg: &TrainConfig, paths: &[PathMeta], set: &WindowSet) -> DataSummary {
+/// The card's task sentence.
+pub(crate) fn task(spec: &FeatureSpec) -> String {
+    format!(
+        "Imminent-collision MLCP: from {} s of the adversary's kinematics relative to the ego, predict whether it collides with the ego {} s after the window ends (cut-in by an adjacent-lane vehicle).",
+        spec.window_s, spec.lead_s
+    )
+}
+
+pub(crate) fn data_summary(cfg: &TrainConfig, paths: &[PathMeta], set: &WindowSet) -> DataSummary {
     let mut by_type: BTreeMap<String, [usize; 2]> = BTreeMap::new();
     for (&p, &y) in set.path_index.iter().zip(&set.y) {
         by_type
@@ -153,7 +160,7 @@ fn generator_seed(dir: &str) -> Option<u64> {
     v.get("seed")?.as_u64()
 }
 
-fn split_summary(
+pub(crate) fn split_summary(
     paths: &[PathMeta],
     set: &WindowSet,
     parts: &[Part],

@@ -201,6 +201,49 @@ fn point(scorer: CurveScorer, r: &ScorerResult) -> CurvePoint {
     }
 }
 
+/// The alert threshold chosen on `logs` (meant for the validation part): among `sweep`'s MLCP
+/// thresholds, the one with the best recall ≥ 1 s whose near-miss alert rate is at most the
+/// default TTC rule's (ties: the higher threshold); the highest threshold when none is.
+pub fn choose_threshold(
+    logs: &[CorpusLog],
+    mlcp: &dyn WindowScorer,
+    sweep: &Sweep,
+    fault: &FaultConfig,
+) -> Result<f64, ScanError> {
+    let truths: Vec<KnownTruth> = logs.iter().map(|l| l.truth.known()).collect();
+    let base = ScanSettings {
+        parallel_pairs: false,
+        ..Default::default()
+    };
+    let ttc = TtcRule {
+        ttc_s: sweep.ttc_default_s,
+        ..TtcRule::default()
+    };
+    let rate = score(logs, &truths, &ttc, sweep.ttc_default_s, &base, fault)?
+        .all()
+        .near_miss_rate();
+    let mut best: Option<(f64, f64)> = None;
+    for &th in &sweep.mlcp_thresholds {
+        let s = ScanSettings {
+            threshold: Some(th),
+            ..base.clone()
+        };
+        let a = score(logs, &truths, mlcp, th, &s, fault)?.all().clone();
+        // Without near misses in the part, every threshold is admissible.
+        let ok = !(a.near_miss_rate() > rate + 1e-12);
+        let recall = if a.recall_1s.is_nan() {
+            0.0
+        } else {
+            a.recall_1s
+        };
+        if ok && best.is_none_or(|(r, _)| recall >= r) {
+            best = Some((recall, th));
+        }
+    }
+    let top = sweep.mlcp_thresholds.iter().copied().fold(0.0, f64::max);
+    Ok(best.map_or(top, |(_, th)| th))
+}
+
 /// What the experiment is run on, for the report.
 pub struct Labels<'a> {
     pub part: &'a str,
@@ -231,7 +274,14 @@ pub fn run(
         ttc_s: h,
         ..TtcRule::default()
     };
-    let m = score(logs, &truths, mlcp, mlcp_threshold, &at(None), fault)?;
+    let m = score(
+        logs,
+        &truths,
+        mlcp,
+        mlcp_threshold,
+        &at(Some(mlcp_threshold)),
+        fault,
+    )?;
     let t = score(
         logs,
         &truths,

@@ -1,0 +1,152 @@
+//! `train --family dtw-svm|lstm`: the sequence detectors through the same grouped split,
+//! conformal threshold, held-out metrics and model card as the forest
+//! ([`super::training::train_model`]). The LSTM stops early on a batch-grouped fifth of the
+//! train part ([`validation_mask`]), never on the calibration part (whose negatives set the
+//! threshold) or the test part.
+
+use super::card::{CardMetrics, ModelCard, ThresholdInfo};
+use super::data::{PathMeta, WindowSet};
+use super::dtw_svm::{DtwSvm, DtwSvmParams};
+use super::split::{grouped_split, Part};
+use super::training::{data_summary, split_summary, task, train_model, TrainConfig};
+use super::{conformal_threshold, Detector, Metrics, Mlcp, ModelError};
+use std::time::Instant;
+
+/// Which detector `train` fits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Family {
+    /// Random forest over the flattened window (the bundled model's family).
+    Forest,
+    /// SVM with the kernel exp(−γ·DTW) over the per-step sequences.
+    DtwSvm,
+    /// LSTM over the per-step sequences (training needs a build with the `lstm` feature).
+    Lstm,
+}
+
+impl Family {
+    /// The tag as on the command line and in model files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Family::Forest => "forest",
+            Family::DtwSvm => "dtw-svm",
+            Family::Lstm => "lstm",
+        }
+    }
+}
+
+/// The early-stopping windows of `set`: a batch-grouped, label-stratified fifth (seeded).
+pub fn validation_mask(paths: &[PathMeta], set: &WindowSet, seed: u64) -> Vec<bool> {
+    let groups: Vec<u64> = set.path_index.iter().map(|&p| paths[p].batch_id).collect();
+    grouped_split(&groups, &set.y, [0.8, 0.2, 0.0], seed)
+        .into_iter()
+        .map(|p| p == Part::Calibration)
+        .collect()
+}
+
+/// Trains a model of `family` (the forest through [`train_model`]).
+pub fn train_family(
+    family: Family,
+    cfg: &TrainConfig,
+    paths: &[PathMeta],
+    set: &WindowSet,
+    parts: &[Part],
+) -> Result<Mlcp, ModelError> {
+    let train = set.subset(|i| parts[i] == Part::Train);
+    let step_dim = cfg.spec.step_features.len();
+    let t0 = Instant::now();
+    let detector = match family {
+        Family::Forest => return train_model(cfg, paths, set, parts),
+        Family::DtwSvm => {
+            let p = DtwSvmParams {
+                seed: cfg.params.seed,
+                ..Default::default()
+            };
+            Detector::DtwSvm(DtwSvm::fit(
+                &train.x,
+                &train.y,
+                train.n_features,
+                step_dim,
+                &p,
+            )?)
+        }
+        Family::Lstm => lstm_detector(cfg, paths, &train, step_dim)?,
+    };
+    let train_time_s = t0.elapsed().as_secs_f64();
+    let calib = set.subset(|i| parts[i] == Part::Calibration);
+    let test = set.subset(|i| parts[i] == Part::Test);
+    let neg: Vec<f64> = detector
+        .score_rows(&calib.x, cfg.spec.n_features())
+        .into_iter()
+        .zip(&calib.y)
+        .filter(|(_, &y)| y == 0)
+        .map(|(s, _)| s)
+        .collect();
+    let threshold = conformal_threshold(&neg, cfg.alert_fpr).ok_or_else(|| {
+        ModelError::Training(format!(
+            "{} calibration negative windows cannot bound the false-alert rate at {}; use more data or a larger --alert-fpr",
+            neg.len(),
+            cfg.alert_fpr
+        ))
+    })?;
+    let calib_fa = neg.iter().filter(|&&s| s > threshold).count() as f64 / neg.len().max(1) as f64;
+    let ts = detector.score_rows(&test.x, cfg.spec.n_features());
+    let at = Metrics::from_scores(&ts, &test.y, threshold);
+    let card = ModelCard {
+        name: cfg.name.clone(),
+        tool_version: env!("CARGO_PKG_VERSION").into(),
+        task: task(&cfg.spec),
+        command: cfg.command.clone(),
+        spec: Some(cfg.spec.clone()),
+        family: Some(detector.family().into()),
+        family_note: Some(detector.describe()),
+        params: None,
+        data: data_summary(cfg, paths, set),
+        split: split_summary(paths, set, parts, cfg),
+        metrics: CardMetrics {
+            test_majority: Metrics::from_scores(&ts, &test.y, 0.5),
+            test_at_threshold: at.clone(),
+            train_time_s,
+            n_trees: 0,
+            n_nodes: 0,
+        },
+        threshold: ThresholdInfo {
+            value: threshold,
+            alert_fpr: cfg.alert_fpr,
+            method:
+                "split-conformal: the ⌈(n+1)(1-α)⌉-th smallest score of the n calibration negatives"
+                    .into(),
+            n_calibration_negatives: neg.len(),
+            calibration_false_alert_rate: calib_fa,
+            test_false_alert_rate: at.false_alert_rate(),
+        },
+        top_features: Vec::new(),
+    };
+    Mlcp::with_detector(cfg.spec.clone(), detector, threshold, card)
+}
+
+#[cfg(feature = "lstm")]
+fn lstm_detector(
+    cfg: &TrainConfig,
+    paths: &[PathMeta],
+    train: &WindowSet,
+    step_dim: usize,
+) -> Result<Detector, ModelError> {
+    let p = super::lstm_net::LstmParams {
+        seed: cfg.params.seed,
+        ..Default::default()
+    };
+    let val = validation_mask(paths, train, p.seed);
+    Ok(Detector::Lstm(super::lstm::fit(train, &val, step_dim, &p)?))
+}
+
+#[cfg(not(feature = "lstm"))]
+fn lstm_detector(
+    _: &TrainConfig,
+    _: &[PathMeta],
+    _: &WindowSet,
+    _: usize,
+) -> Result<Detector, ModelError> {
+    Err(ModelError::Training(
+        "this build cannot train an LSTM: build with `--features lstm` (LSTM model files load and score in every build)".into(),
+    ))
+}
