@@ -229,8 +229,9 @@ pub fn choose_threshold(
             ..base.clone()
         };
         let a = score(logs, &truths, mlcp, th, &s, fault)?.all().clone();
-        // Without near misses in the part, every threshold is admissible.
-        let ok = !(a.near_miss_rate() > rate + 1e-12);
+        // Without near misses in the part (NaN rates), every threshold is admissible.
+        let (r, cap) = (a.near_miss_rate(), rate + 1e-12);
+        let ok = r.is_nan() || cap.is_nan() || r <= cap;
         let recall = if a.recall_1s.is_nan() {
             0.0
         } else {
