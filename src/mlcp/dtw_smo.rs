@@ -99,6 +99,25 @@ fn smartcore_err(e: Failed) -> ModelError {
     ModelError::Training(format!("DTW SVM (smartcore SVC): {e}"))
 }
 
+/// smartcore's SVC settings with our kernel behind `probe`.
+fn svc_params(
+    k: DtwKernel,
+    s: &SmoSettings,
+    nf: usize,
+    probe: Rc<RefCell<Probe>>,
+) -> SVCParameters<f64, i32, DenseMatrix<f64>, Vec<i32>> {
+    SVCParameters::default()
+        .with_c(s.c)
+        .with_tol(s.tol)
+        .with_epoch(s.epochs)
+        .with_seed(Some(s.seed))
+        .with_kernel(SmoKernel {
+            k,
+            buf: RefCell::new(k.buffer(nf)),
+            probe,
+        })
+}
+
 /// Fits smartcore's SVC with the DTW kernel on standardised windows `x` (`nf` values each).
 pub fn fit(
     x: &[f64],
@@ -115,16 +134,7 @@ pub fn fit(
     let checked = DenseMatrix::new(check_rows, nf, x[..check_rows * nf].to_vec(), false)
         .map_err(smartcore_err)?;
     let probe_row = DenseMatrix::new(1, nf, x[..nf].to_vec(), false).map_err(smartcore_err)?;
-    let params = SVCParameters::default()
-        .with_c(s.c)
-        .with_tol(s.tol)
-        .with_epoch(s.epochs)
-        .with_seed(Some(s.seed))
-        .with_kernel(SmoKernel {
-            k,
-            buf: RefCell::new(k.buffer(nf)),
-            probe: Rc::clone(&probe),
-        });
+    let params = svc_params(k, s, nf, Rc::clone(&probe));
     let svc = SVC::fit(&xm, &yv, &params).map_err(smartcore_err)?;
     let want = svc.decision_function(&checked).map_err(smartcore_err)?;
     *probe.borrow_mut() = Probe::Record(Vec::new());
@@ -217,16 +227,7 @@ mod tests {
         // smartcore's SVC fitted alike (same data, settings and seed), asked directly.
         let xm = DenseMatrix::new(60, 12, x.clone(), false).unwrap();
         let yv: Vec<i32> = y.iter().map(|&v| i32::from(v)).collect();
-        let params = SVCParameters::default()
-            .with_c(s.c)
-            .with_tol(s.tol)
-            .with_epoch(s.epochs)
-            .with_seed(Some(s.seed))
-            .with_kernel(SmoKernel {
-                k,
-                buf: RefCell::new(k.buffer(12)),
-                probe: Rc::new(RefCell::new(Probe::Dtw)),
-            });
+        let params = svc_params(k, &s, 12, Rc::new(RefCell::new(Probe::Dtw)));
         let svc = SVC::fit(&xm, &yv, &params).unwrap();
         let (xt, _) = windows(40, 2);
         let want = svc

@@ -342,24 +342,12 @@ mod tests {
             b_hh: v(&p.b_hh),
             w_out: v(&p.w_out),
             b_out: v(&p.b_out)[0],
-            report: small_report(),
+            report: LstmReport::untrained(small()),
         };
         let mut s = net.scratch();
         for (i, c) in candle.iter().enumerate() {
             let plain = net.logit(set.row(i), &mut s);
             assert!((plain - c).abs() < 1e-5, "{plain} vs {c}");
-        }
-    }
-
-    fn small_report() -> LstmReport {
-        LstmReport {
-            params: small(),
-            fit_windows: 0,
-            validation_windows: 0,
-            epochs_run: 0,
-            best_epoch: 0,
-            best_validation_loss: f64::NAN,
-            train_time_s: 0.0,
         }
     }
 

@@ -47,6 +47,21 @@ pub struct LstmReport {
     pub train_time_s: f64,
 }
 
+impl LstmReport {
+    /// The report of weights that were not trained here (hand-set, in tests and examples).
+    pub fn untrained(params: LstmParams) -> LstmReport {
+        LstmReport {
+            params,
+            fit_windows: 0,
+            validation_windows: 0,
+            epochs_run: 0,
+            best_epoch: 0,
+            best_validation_loss: f64::NAN,
+            train_time_s: 0.0,
+        }
+    }
+}
+
 /// The weights (f32, row-major as candle and PyTorch store them) and standardisation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LstmNet {
@@ -184,15 +199,7 @@ mod tests {
             b_hh: vec![0.0; 4],
             w_out: vec![2.0],
             b_out: -0.5,
-            report: LstmReport {
-                params: LstmParams::default(),
-                fit_windows: 0,
-                validation_windows: 0,
-                epochs_run: 0,
-                best_epoch: 0,
-                best_validation_loss: f64::NAN,
-                train_time_s: 0.0,
-            },
+            report: LstmReport::untrained(LstmParams::default()),
         }
     }
 

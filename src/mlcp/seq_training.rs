@@ -4,12 +4,15 @@
 //! train part ([`validation_mask`]), never on the calibration part (whose negatives set the
 //! threshold) or the test part.
 
-use super::card::{CardMetrics, ModelCard, ThresholdInfo};
+use super::card::{CardMetrics, ModelCard};
 use super::data::{PathMeta, WindowSet};
 use super::dtw_svm::{DtwSvm, DtwSvmParams};
 use super::split::{grouped_split, Part};
-use super::training::{data_summary, split_summary, task, train_model, TrainConfig};
-use super::{conformal_threshold, Detector, Metrics, Mlcp, ModelError};
+use super::training::{
+    calibrated_threshold, data_summary, split_summary, task, threshold_info, train_model,
+    TrainConfig,
+};
+use super::{Detector, Metrics, Mlcp, ModelError};
 use std::time::Instant;
 
 /// Which detector `train` fits.
@@ -81,14 +84,7 @@ pub fn train_family(
         .filter(|(_, &y)| y == 0)
         .map(|(s, _)| s)
         .collect();
-    let threshold = conformal_threshold(&neg, cfg.alert_fpr).ok_or_else(|| {
-        ModelError::Training(format!(
-            "{} calibration negative windows cannot bound the false-alert rate at {}; use more data or a larger --alert-fpr",
-            neg.len(),
-            cfg.alert_fpr
-        ))
-    })?;
-    let calib_fa = neg.iter().filter(|&&s| s > threshold).count() as f64 / neg.len().max(1) as f64;
+    let threshold = calibrated_threshold(&neg, cfg.alert_fpr)?;
     let ts = detector.score_rows(&test.x, cfg.spec.n_features());
     let at = Metrics::from_scores(&ts, &test.y, threshold);
     let card = ModelCard {
@@ -109,16 +105,7 @@ pub fn train_family(
             n_trees: 0,
             n_nodes: 0,
         },
-        threshold: ThresholdInfo {
-            value: threshold,
-            alert_fpr: cfg.alert_fpr,
-            method:
-                "split-conformal: the ⌈(n+1)(1-α)⌉-th smallest score of the n calibration negatives"
-                    .into(),
-            n_calibration_negatives: neg.len(),
-            calibration_false_alert_rate: calib_fa,
-            test_false_alert_rate: at.false_alert_rate(),
-        },
+        threshold: threshold_info(threshold, cfg.alert_fpr, "score", &neg, &at),
         top_features: Vec::new(),
     };
     Mlcp::with_detector(cfg.spec.clone(), detector, threshold, card)

@@ -70,15 +70,7 @@ pub fn train_model(
         .filter(|&i| calib.y[i] == 0)
         .map(|i| forest.score(calib.row(i)))
         .collect();
-    let threshold = conformal_threshold(&neg, cfg.alert_fpr).ok_or_else(|| {
-        ModelError::Training(format!(
-            "{} calibration negative windows cannot bound the false-alert rate at {} (need at least {}); use more data or a larger --alert-fpr",
-            neg.len(),
-            cfg.alert_fpr,
-            (1.0 / cfg.alert_fpr - 1.0).ceil()
-        ))
-    })?;
-    let calib_fa = neg.iter().filter(|&&s| s > threshold).count() as f64 / neg.len().max(1) as f64;
+    let threshold = calibrated_threshold(&neg, cfg.alert_fpr)?;
     let test_scores = forest.score_rows(&test.x);
     let majority = Metrics::from_scores(&test_scores, &test.y, 0.5);
     let at_threshold = Metrics::from_scores(&test_scores, &test.y, threshold);
@@ -100,17 +92,43 @@ pub fn train_model(
             n_trees: forest.n_trees(),
             n_nodes: forest.n_nodes(),
         },
-        threshold: ThresholdInfo {
-            value: threshold,
-            alert_fpr: cfg.alert_fpr,
-            method: "split-conformal: the ⌈(n+1)(1-α)⌉-th smallest vote share of the n calibration negatives".into(),
-            n_calibration_negatives: neg.len(),
-            calibration_false_alert_rate: calib_fa,
-            test_false_alert_rate: at_threshold.false_alert_rate(),
-        },
+        threshold: threshold_info(threshold, cfg.alert_fpr, "vote share", &neg, &at_threshold),
         top_features: top_features(&cfg.spec, &forest),
     };
     Mlcp::new(cfg.spec.clone(), forest, threshold, card)
+}
+
+/// The split-conformal threshold on the calibration negatives' scores `neg`.
+pub(crate) fn calibrated_threshold(neg: &[f64], alert_fpr: f64) -> Result<f64, ModelError> {
+    conformal_threshold(neg, alert_fpr).ok_or_else(|| {
+        ModelError::Training(format!(
+            "{} calibration negative windows cannot bound the false-alert rate at {} (need at least {}); use more data or a larger --alert-fpr",
+            neg.len(),
+            alert_fpr,
+            (1.0 / alert_fpr - 1.0).ceil()
+        ))
+    })
+}
+
+/// The card's threshold section: `value` set on the calibration negatives' `score`s `neg`.
+pub(crate) fn threshold_info(
+    value: f64,
+    alert_fpr: f64,
+    score: &str,
+    neg: &[f64],
+    test_at: &Metrics,
+) -> ThresholdInfo {
+    let calib_fa = neg.iter().filter(|&&s| s > value).count() as f64 / neg.len().max(1) as f64;
+    ThresholdInfo {
+        value,
+        alert_fpr,
+        method: format!(
+            "split-conformal: the ⌈(n+1)(1-α)⌉-th smallest {score} of the n calibration negatives"
+        ),
+        n_calibration_negatives: neg.len(),
+        calibration_false_alert_rate: calib_fa,
+        test_false_alert_rate: test_at.false_alert_rate(),
+    }
 }
 
 /// The card's task sentence.

@@ -19,14 +19,10 @@ fn lstm_net(input: usize, hidden: usize) -> LstmNet {
         b_hh: w(4 * hidden, 0.2),
         w_out: w(hidden, 2.1),
         b_out: 0.1,
+        // JSON holds no NaN: give the untrained report a loss so the file round-trips.
         report: LstmReport {
-            params: LstmParams::default(),
-            fit_windows: 1,
-            validation_windows: 1,
-            epochs_run: 1,
-            best_epoch: 1,
             best_validation_loss: 0.5,
-            train_time_s: 0.0,
+            ..LstmReport::untrained(LstmParams::default())
         },
     }
 }
