@@ -70,27 +70,18 @@ pub fn train_model(
         .filter(|&i| calib.y[i] == 0)
         .map(|i| forest.score(calib.row(i)))
         .collect();
-    let threshold = conformal_threshold(&neg, cfg.alert_fpr).ok_or_else(|| {
-        ModelError::Training(format!(
-            "{} calibration negative windows cannot bound the false-alert rate at {} (need at least {}); use more data or a larger --alert-fpr",
-            neg.len(),
-            cfg.alert_fpr,
-            (1.0 / cfg.alert_fpr - 1.0).ceil()
-        ))
-    })?;
-    let calib_fa = neg.iter().filter(|&&s| s > threshold).count() as f64 / neg.len().max(1) as f64;
+    let threshold = calibrated_threshold(&neg, cfg.alert_fpr)?;
     let test_scores = forest.score_rows(&test.x);
     let majority = Metrics::from_scores(&test_scores, &test.y, 0.5);
     let at_threshold = Metrics::from_scores(&test_scores, &test.y, threshold);
     let card = ModelCard {
         name: cfg.name.clone(),
         tool_version: env!("CARGO_PKG_VERSION").into(),
-        task: format!(
-            "Imminent-collision MLCP: from {} s of the adversary's kinematics relative to the ego, predict whether it collides with the ego {} s after the window ends (cut-in by an adjacent-lane vehicle).",
-            cfg.spec.window_s, cfg.spec.lead_s
-        ),
+        task: task(&cfg.spec),
         command: cfg.command.clone(),
         spec: Some(cfg.spec.clone()),
+        family: None,
+        family_note: None,
         params: Some(cfg.params.clone()),
         data: data_summary(cfg, paths, set),
         split: split_summary(paths, set, parts, cfg),
@@ -101,20 +92,54 @@ pub fn train_model(
             n_trees: forest.n_trees(),
             n_nodes: forest.n_nodes(),
         },
-        threshold: ThresholdInfo {
-            value: threshold,
-            alert_fpr: cfg.alert_fpr,
-            method: "split-conformal: the ⌈(n+1)(1-α)⌉-th smallest vote share of the n calibration negatives".into(),
-            n_calibration_negatives: neg.len(),
-            calibration_false_alert_rate: calib_fa,
-            test_false_alert_rate: at_threshold.false_alert_rate(),
-        },
+        threshold: threshold_info(threshold, cfg.alert_fpr, "vote share", &neg, &at_threshold),
         top_features: top_features(&cfg.spec, &forest),
     };
     Mlcp::new(cfg.spec.clone(), forest, threshold, card)
 }
 
-fn data_summary(cfg: &TrainConfig, paths: &[PathMeta], set: &WindowSet) -> DataSummary {
+/// The split-conformal threshold on the calibration negatives' scores `neg`.
+pub(crate) fn calibrated_threshold(neg: &[f64], alert_fpr: f64) -> Result<f64, ModelError> {
+    conformal_threshold(neg, alert_fpr).ok_or_else(|| {
+        ModelError::Training(format!(
+            "{} calibration negative windows cannot bound the false-alert rate at {} (need at least {}); use more data or a larger --alert-fpr",
+            neg.len(),
+            alert_fpr,
+            (1.0 / alert_fpr - 1.0).ceil()
+        ))
+    })
+}
+
+/// The card's threshold section: `value` set on the calibration negatives' `score`s `neg`.
+pub(crate) fn threshold_info(
+    value: f64,
+    alert_fpr: f64,
+    score: &str,
+    neg: &[f64],
+    test_at: &Metrics,
+) -> ThresholdInfo {
+    let calib_fa = neg.iter().filter(|&&s| s > value).count() as f64 / neg.len().max(1) as f64;
+    ThresholdInfo {
+        value,
+        alert_fpr,
+        method: format!(
+            "split-conformal: the ⌈(n+1)(1-α)⌉-th smallest {score} of the n calibration negatives"
+        ),
+        n_calibration_negatives: neg.len(),
+        calibration_false_alert_rate: calib_fa,
+        test_false_alert_rate: test_at.false_alert_rate(),
+    }
+}
+
+/// The card's task sentence.
+pub(crate) fn task(spec: &FeatureSpec) -> String {
+    format!(
+        "Imminent-collision MLCP: from {} s of the adversary's kinematics relative to the ego, predict whether it collides with the ego {} s after the window ends (cut-in by an adjacent-lane vehicle).",
+        spec.window_s, spec.lead_s
+    )
+}
+
+pub(crate) fn data_summary(cfg: &TrainConfig, paths: &[PathMeta], set: &WindowSet) -> DataSummary {
     let mut by_type: BTreeMap<String, [usize; 2]> = BTreeMap::new();
     for (&p, &y) in set.path_index.iter().zip(&set.y) {
         by_type
@@ -153,7 +178,7 @@ fn generator_seed(dir: &str) -> Option<u64> {
     v.get("seed")?.as_u64()
 }
 
-fn split_summary(
+pub(crate) fn split_summary(
     paths: &[PathMeta],
     set: &WindowSet,
     parts: &[Part],
