@@ -6,7 +6,7 @@
 //! the "all threads" cases, an explicit 1-thread pool for the "1 thread" ones.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use mlcp_audit::features::{window_features, FeatureSpec};
+use mlcp_audit::features::{window_features, FeatureSpec, Traffic};
 use mlcp_audit::frame::TrajectoryFrame;
 use mlcp_audit::mlcp::synthetic::{synth_path, SynthKind};
 use mlcp_audit::mlcp::{fit_forest, Backend, CompiledForest, ForestParams};
@@ -49,6 +49,7 @@ fn windows(paths: &[(TrajectoryFrame, f64, u8)], spec: &FeatureSpec) -> (Vec<f64
         window_features(
             spec,
             &RoadFrame::from_track(&ego, 3.5),
+            &Traffic::new(f.tracks().into_iter().skip(2).collect()),
             &ego,
             &other,
             *t_end,
@@ -130,9 +131,10 @@ fn bench_features(c: &mut Criterion) {
             for (f, t_end, _) in &paths {
                 let (ego, other) = (f.track(0).expect("ego"), f.track(1).expect("adversary"));
                 let road = RoadFrame::from_track(&ego, 3.5);
+                let traffic = Traffic::new(f.tracks().into_iter().skip(2).collect());
                 for k in 0..per_path {
                     let t = t_end + 1.0 - k as f64 * 0.05;
-                    let _ = window_features(&spec, &road, &ego, &other, t, &mut out);
+                    let _ = window_features(&spec, &road, &traffic, &ego, &other, t, &mut out);
                     black_box(&out);
                 }
             }

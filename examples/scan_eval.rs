@@ -21,10 +21,9 @@
 use anyhow::Context;
 use mlcp_audit::condition::noise::{degrade, TrackerNoise};
 use mlcp_audit::fault::FaultConfig;
-use mlcp_audit::features::{window_features, FeatureSpec};
+use mlcp_audit::features::{frame_window, FeatureSpec};
 use mlcp_audit::frame::TrajectoryFrame;
 use mlcp_audit::mlcp::{fit_forest, ForestParams, Mlcp, ModelCard, ModelSource};
-use mlcp_audit::road::RoadFrame;
 use mlcp_audit::scan::evaluate::{evaluate, render_markdown, KnownTruth};
 use mlcp_audit::scan::{MlcpScorer, ScanSettings, TtcRule, WindowScorer};
 use mlcp_audit::sim::scenario::{simulate_scenario, ScenarioKind, ScenarioLog};
@@ -123,10 +122,7 @@ fn fit_on_scenarios(n: u64) -> anyhow::Result<Mlcp> {
     let (mut x, mut y) = (Vec::new(), Vec::new());
     let mut row = vec![0.0; nf];
     let mut push = |log: &ScenarioLog, t: f64, label: u8| {
-        let (Some(e), Some(o)) = (log.frame.track(0), log.frame.track(1)) else {
-            return;
-        };
-        if window_features(&spec, &RoadFrame::from_track(&e, 3.5), &e, &o, t, &mut row).is_ok() {
+        if frame_window(&spec, &log.frame, 0, 1, t, &mut row).is_ok() {
             x.extend_from_slice(&row);
             y.push(label);
         }

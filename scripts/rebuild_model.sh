@@ -9,4 +9,5 @@ bin=target/release/mlcp-audit
 cargo build --release --quiet
 rm -rf "$data"
 "$bin" generate --seed 0 --scenarios 60 --out "$data"
-"$bin" train --data "$data" --out models/default.mlcp --seed 0 --alert-fpr 0.02
+"$bin" train --data "$data" --out models/default.mlcp --seed 0 --max-depth 16 --min-samples-leaf 10 \
+    --alert-fpr 0.03

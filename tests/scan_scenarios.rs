@@ -3,9 +3,8 @@
 //! alerting cut-in collisions ≥ 1 s ahead while staying quiet on safe traffic.
 
 use mlcp_audit::fault::{FaultConfig, Party};
-use mlcp_audit::features::{window_features, FeatureSpec};
+use mlcp_audit::features::{frame_window, FeatureSpec};
 use mlcp_audit::mlcp::{fit_forest, ForestParams, Mlcp, ModelCard};
-use mlcp_audit::road::RoadFrame;
 use mlcp_audit::scan::{
     scan_frame, EventKind, LogScan, MlcpScorer, ScanSettings, TtcRule, WindowScorer,
 };
@@ -37,9 +36,7 @@ fn model() -> &'static MlcpScorer {
         let (mut x, mut y) = (Vec::new(), Vec::new());
         let mut row = vec![0.0; nf];
         let mut push = |log: &ScenarioLog, t: f64, label: u8, x: &mut Vec<f64>, y: &mut Vec<u8>| {
-            let (e, o) = (log.frame.track(0).unwrap(), log.frame.track(1).unwrap());
-            if window_features(&spec, &RoadFrame::from_track(&e, 3.5), &e, &o, t, &mut row).is_ok()
-            {
+            if frame_window(&spec, &log.frame, 0, 1, t, &mut row).is_ok() {
                 x.extend_from_slice(&row);
                 y.push(label);
             }

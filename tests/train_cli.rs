@@ -58,7 +58,7 @@ fn trains_a_model_with_card_and_reproduces_it_exactly() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("F1"), "{stdout}");
     let model = Mlcp::load(&out).expect("model loads");
-    assert_eq!(model.spec().n_features(), 165);
+    assert_eq!(model.spec().n_features(), 220);
     assert_eq!(model.forest().n_trees(), 40);
     let card = model.card();
     assert_eq!(card.data.sha256.len(), 64);

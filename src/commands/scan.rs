@@ -5,6 +5,7 @@
 use super::{Ctx, Outcome};
 use crate::condition::condition_frame;
 use crate::fault::FaultConfig;
+use crate::features::Traffic;
 use crate::frame::io::{write_csv_df, write_parquet_df};
 use crate::frame::TrajectoryFrame;
 use crate::ingest::detect::DiscoveredKind;
@@ -179,7 +180,9 @@ fn log_events(
     // First contact per pair (events of one pair are adjacent).
     let mut contact_of: Option<((u64, u64), Option<f64>)> = None;
     // The road frame of the current ego (events of one ego are adjacent).
-    let mut road_of: Option<(u64, RoadFrame)> = None;
+    let mut road_of: Option<(u64, RoadFrame, Traffic)> = None;
+    let tracks = frame.tracks();
+    let max_gap_s = settings.conditioning.max_gap_s;
     for (i, event) in scan.events.into_iter().enumerate() {
         let number = i as u64 + 1;
         let mut lane_width_m = settings.proximity.lane_width_m;
@@ -194,7 +197,7 @@ fn log_events(
                         c
                     }
                 };
-                if road_of.as_ref().is_none_or(|(id, _)| *id != event.ego_id) {
+                if road_of.as_ref().is_none_or(|(id, ..)| *id != event.ego_id) {
                     let p = &settings.proximity;
                     let mut road = RoadFrame::from_track(&e, p.lane_width_m);
                     if p.lane_width_auto {
@@ -206,13 +209,17 @@ fn log_events(
                             .collect();
                         road.choose_lane_width(p.lane_width_m, true, &others);
                     }
-                    road_of = Some((event.ego_id, road));
+                    let traffic = match scorer.uses_traffic() {
+                        true => Traffic::around(&tracks, e.actor_id, &settings.classes, max_gap_s),
+                        false => Traffic::empty(),
+                    };
+                    road_of = Some((event.ego_id, road, traffic));
                 }
-                let road = road_of.as_ref().map(|(_, r)| r).expect("set above");
+                let (_, road, traffic) = road_of.as_ref().expect("set above");
                 lane_width_m = road.lane_width;
                 (
                     severity(&event, lead, &e, &o),
-                    trace(&event, road, &e, &o, contact, scorer, settings),
+                    trace(&event, road, traffic, &e, &o, contact, scorer, settings),
                 )
             }
             _ => Default::default(),

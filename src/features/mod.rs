@@ -5,19 +5,42 @@
 //! t_end`). Each step's state is interpolated from the tracks with [`ActorTrack::at`], so logs at
 //! any sample rate are resampled to `R`. Per step, [`STEP_FEATURES`] are computed in the road
 //! frame of the ego's path ([`crate::road::RoadFrame`]: s along the road, d across it, to the
-//! left), so curves and map frames change nothing; `out` is laid out step-major:
+//! left), so curves and map frames change nothing: the pair's relative kinematics
+//! ([`PAIR_FEATURES`]) and the intent features from the third actors around them
+//! ([`INTENT_FEATURES`], from a [`Traffic`]); `out` is laid out step-major:
 //! `out[k * STEP_FEATURES.len() + j]` is feature `j` at step `k` (k = 0 the oldest).
 //!
 //! ```
 //! use mlcp_audit::features::FeatureSpec;
 //! let spec = FeatureSpec::default();
 //! assert_eq!(spec.n_steps(), 11);
-//! assert_eq!(spec.n_features(), 11 * 15);
+//! assert_eq!(spec.n_features(), 11 * 20);
 //! ```
 
+mod intent;
 mod step;
+mod traffic;
 
-pub use step::{step_features, StepAnchor, STEP_FEATURES};
+pub use intent::{intent_features, INTENT_FEATURES, LANE_M, LEAD_GAP_CAP_M, ROOM_CAP_M};
+pub use step::{step_features, StepAnchor, PAIR_FEATURES};
+pub use traffic::{neighbour_at, Neighbour, Traffic};
+
+/// Per-step feature names, in order: the pair's, then the intent features.
+pub const STEP_FEATURES: [&str; PAIR_FEATURES.len() + INTENT_FEATURES.len()] = step_names();
+
+const fn step_names() -> [&'static str; PAIR_FEATURES.len() + INTENT_FEATURES.len()] {
+    let mut a = [""; PAIR_FEATURES.len() + INTENT_FEATURES.len()];
+    let mut i = 0;
+    while i < PAIR_FEATURES.len() {
+        a[i] = PAIR_FEATURES[i];
+        i += 1;
+    }
+    while i < a.len() {
+        a[i] = INTENT_FEATURES[i - PAIR_FEATURES.len()];
+        i += 1;
+    }
+    a
+}
 
 use crate::frame::ActorTrack;
 use crate::road::RoadFrame;
@@ -25,7 +48,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// Version of the feature definitions; bump when any feature's meaning changes.
-pub const FEATURE_VERSION: u32 = 2;
+pub const FEATURE_VERSION: u32 = 3;
 
 /// Features are rounded to multiples of 1/`QUANTUM_INV` (1e-6 in their units).
 const QUANTUM_INV: f64 = 1e6;
@@ -93,6 +116,8 @@ pub enum WindowError {
     BufferLength { expected: usize, found: usize },
     #[error("window end t_end = {0} is not finite")]
     NonFiniteTime(f64),
+    #[error("actor {0} is not in the frame")]
+    NoActor(u64),
 }
 
 impl FeatureSpec {
@@ -220,11 +245,13 @@ impl FeatureSpec {
 }
 
 /// Fills `out` (length `spec.n_features()`) with the window of `other` relative to `ego` whose
-/// last step is at `t_end`, in `road` (the road frame of the ego's whole track). Fails when a
-/// step lies outside either track or `out` has the wrong length. Does not allocate.
+/// last step is at `t_end`, in `road` (the road frame of the ego's whole track), with the third
+/// actors of `traffic`. Fails when a step lies outside either track or `out` has the wrong
+/// length. Does not allocate.
 pub fn window_features(
     spec: &FeatureSpec,
     road: &RoadFrame,
+    traffic: &Traffic,
     ego: &ActorTrack,
     other: &ActorTrack,
     t_end: f64,
@@ -255,7 +282,10 @@ pub fn window_features(
         if k == 0 {
             anchor = StepAnchor::from_ego(&re);
         }
-        step_features(&e, &re, &ro, &anchor, spec.ttc_cap_s, chunk);
+        let (pair, intent) = chunk.split_at_mut(PAIR_FEATURES.len());
+        step_features(&e, &re, &ro, &anchor, spec.ttc_cap_s, pair);
+        let ids = (ego.actor_id, other.actor_id);
+        intent_features(road, traffic, t, ids.0, ids.1, &re, &ro, intent);
         // On a 1 µ grid: a value that is exactly 0 on a straight road (a tree may split there)
         // stays 0 when the same log comes in a rotated or far-away map frame (±1e-9 m).
         chunk
@@ -263,6 +293,28 @@ pub fn window_features(
             .for_each(|v| *v = (*v * QUANTUM_INV).round() / QUANTUM_INV);
     }
     Ok(())
+}
+
+/// [`window_features`] of `other_id` relative to `ego_id` in `frame`, with the ego's road frame
+/// (lanes of 3.5 m) and every other actor of the frame as its traffic: the window a scan with
+/// default settings computes on a frame of gap-free vehicle tracks (conditioning aside). For
+/// fixtures and examples that train small models on simulated frames.
+pub fn frame_window(
+    spec: &FeatureSpec,
+    frame: &crate::frame::TrajectoryFrame,
+    ego_id: u64,
+    other_id: u64,
+    t_end: f64,
+    out: &mut [f64],
+) -> Result<(), WindowError> {
+    let tracks = frame.tracks();
+    let find = |id: u64| tracks.iter().find(|t| t.actor_id == id).copied();
+    let ego = find(ego_id).ok_or(WindowError::NoActor(ego_id))?;
+    let other = find(other_id).ok_or(WindowError::NoActor(other_id))?;
+    let road = RoadFrame::from_track(&ego, 3.5);
+    let third = tracks.iter().filter(|t| t.actor_id != ego_id).copied();
+    let traffic = Traffic::new(third.collect());
+    window_features(spec, &road, &traffic, &ego, &other, t_end, out)
 }
 
 /// The earliest and latest `t_end` for which a window fits inside both tracks, if any.

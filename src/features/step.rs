@@ -4,8 +4,8 @@
 use crate::frame::Sample;
 use crate::road::RoadPose;
 
-/// Per-step feature names, in order (see [`step_features`] for their definitions).
-pub const STEP_FEATURES: [&str; 15] = [
+/// The pair's per-step feature names, in order (see [`step_features`] for their definitions).
+pub const PAIR_FEATURES: [&str; 15] = [
     "rel_x",
     "rel_y",
     "rel_vx",
@@ -36,7 +36,7 @@ impl StepAnchor {
     }
 }
 
-/// Writes the [`STEP_FEATURES`] of the other (road pose `ro`) relative to the ego (sample `e`,
+/// Writes the [`PAIR_FEATURES`] of the other (road pose `ro`) relative to the ego (sample `e`,
 /// road pose `re`) into `out` (length 15). Both are in the
 /// road frame ([`crate::road`]: s along the reference line, d across it to the left), so a
 /// curve is not a lateral motion and nothing depends on the world axes:

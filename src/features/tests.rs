@@ -64,7 +64,15 @@ fn window(
     let other = frame.track(1).expect("other");
     let road = RoadFrame::from_track(&ego, 3.5);
     let mut out = vec![0.0; spec.n_features()];
-    window_features(spec, &road, &ego, &other, t_end, &mut out)?;
+    window_features(
+        spec,
+        &road,
+        &Traffic::empty(),
+        &ego,
+        &other,
+        t_end,
+        &mut out,
+    )?;
     Ok(out)
 }
 
@@ -77,15 +85,17 @@ fn feat(spec: &FeatureSpec, row: &[f64], step: usize, name: &str) -> f64 {
 }
 
 #[test]
-fn default_spec_has_eleven_steps_and_165_features() {
+fn default_spec_has_eleven_steps_and_220_features() {
     let spec = FeatureSpec::default();
     assert_eq!((spec.lead_s, spec.window_s, spec.step_s), (1.0, 2.0, 0.2));
     assert_eq!(spec.n_steps(), 11);
-    assert_eq!(spec.n_features(), 165);
+    assert_eq!(spec.n_features(), 220);
     let names = spec.names();
-    assert_eq!(names.len(), 165);
+    assert_eq!(names.len(), 220);
     assert_eq!(names[0], "rel_x@-2.0s");
-    assert_eq!(names[164], "ttc@-0.0s");
+    assert_eq!(names[14], "ttc@-2.0s");
+    assert_eq!(names[15], "lead_gap@-2.0s");
+    assert_eq!(names[219], "room_right@-0.0s");
     spec.validate().expect("default spec is valid");
 }
 
@@ -167,6 +177,7 @@ fn wrong_buffer_length_is_an_error() {
     let err = window_features(
         &spec,
         &road,
+        &Traffic::empty(),
         &f.track(0).unwrap(),
         &f.track(1).unwrap(),
         3.0,
@@ -175,7 +186,7 @@ fn wrong_buffer_length_is_an_error() {
     assert_eq!(
         err,
         Err(WindowError::BufferLength {
-            expected: 165,
+            expected: 220,
             found: 10
         })
     );

@@ -5,9 +5,9 @@
 //! is read from the gap-free segment that holds its end.
 
 use crate::condition::{condition_frame, ConditionConfig};
-use crate::features::{window_features, FeatureSpec, WindowError};
-use crate::frame::ActorTrack;
+use crate::features::{window_features, FeatureSpec, Traffic, WindowError};
 use crate::frame::TrajectoryFrame;
+use crate::frame::{ActorTrack, ObjectClass};
 use crate::road::{RoadFrame, DEFAULT_LANE_WIDTH};
 use polars::prelude::*;
 use rayon::prelude::*;
@@ -261,6 +261,9 @@ pub fn build_windows(
             let road = RoadFrame::from_track(&ego, DEFAULT_LANE_WIDTH);
             let (ego_segs, other_segs) =
                 (ego.segments(cfg.max_gap_s), other.segments(cfg.max_gap_s));
+            // The actors other than the ego, as the scanner sees them by default.
+            let tracks = c.frame.tracks();
+            let traffic = Traffic::around(&tracks, EGO_ID, &ObjectClass::VEHICLES, cfg.max_gap_s);
             let mut rows = Vec::with_capacity(leads.len());
             for &lead in leads {
                 let mut out = vec![0.0; nf];
@@ -269,7 +272,7 @@ pub fn build_windows(
                     holding(&ego_segs, t_end, &ego),
                     holding(&other_segs, t_end, &other),
                 );
-                match window_features(spec, &road, &e, &o, t_end, &mut out) {
+                match window_features(spec, &road, &traffic, &e, &o, t_end, &mut out) {
                     Ok(()) => rows.push(Some(out)),
                     Err(WindowError::OutsideTrack { .. }) => rows.push(None),
                     Err(e) => {

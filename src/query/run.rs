@@ -10,6 +10,7 @@ use super::select::choose;
 use super::timeline::{actor_timeline, ego_timeline, is_nearby, RoadFrame, TimelineCtx};
 use super::{QueryError, QuerySettings};
 use crate::fault::{attribute_span, FaultVerdict, Party};
+use crate::features::Traffic;
 use crate::frame::{ActorTrack, TrajectoryFrame};
 use crate::scan::{scan_frame, EgoChoice, Event, EventKind, ScanSettings, WindowScorer};
 use rayon::prelude::*;
@@ -91,6 +92,11 @@ pub fn query(
         .copied()
         .collect();
     let road = RoadFrame::for_ego(&ego, w0, s.fault.lane_width_m, &others_all);
+    let traffic = if scorer.uses_traffic() {
+        Traffic::new(others_all.clone())
+    } else {
+        Traffic::empty()
+    };
     let window_events: Vec<Event> = scan
         .events
         .iter()
@@ -117,7 +123,10 @@ pub fn query(
         .collect();
     let actors: Vec<ActorTimeline> = shown
         .par_iter()
-        .map(|tr| actor_timeline(&ego, tr, contact_of(tr.actor_id), &road, &ctx))
+        .map(|tr| {
+            let contact = contact_of(tr.actor_id);
+            actor_timeline(&ego, tr, contact, &road, &traffic, &ctx)
+        })
         .collect();
     let collision_ev = pick_collision(&window_events, chosen.focus, w0, w1);
     let focus = chosen

@@ -4,6 +4,7 @@
 
 use super::report::{ActorRow, ActorTimeline, EgoRow, EgoTimeline, HardBrake, LaneChange};
 use crate::fault::{FaultConfig, LaneWidth, PairView};
+use crate::features::Traffic;
 use crate::frame::{ActorTrack, Sample};
 use crate::geom::Obb;
 use crate::scan::{in_proximity, ScanSettings, TtcRule, WindowScorer};
@@ -145,6 +146,7 @@ pub fn actor_timeline(
     other: &ActorTrack,
     contact: Option<f64>,
     road: &RoadFrame,
+    traffic: &Traffic,
     ctx: &TimelineCtx,
 ) -> ActorTimeline {
     let view = PairView::new(*ego, *other, &road.road, ctx.fault);
@@ -166,7 +168,7 @@ pub fn actor_timeline(
             feats.resize(start + nf, 0.0);
             if ctx
                 .scorer
-                .features(&road.road, ego, other, t, &mut feats[start..])
+                .features(&road.road, traffic, ego, other, t, &mut feats[start..])
             {
                 scored.push(rows.len());
             } else {
@@ -357,7 +359,7 @@ mod tests {
         );
         let c = ctx(&rule, &scan, &fault);
         let road = RoadFrame::for_ego(&e, 0.0, fault.lane_width_m, &[]);
-        let tl = actor_timeline(&e, &o, None, &road, &c);
+        let tl = actor_timeline(&e, &o, None, &road, &Traffic::empty(), &c);
         assert_eq!(tl.rows.len(), 21);
         let r = &tl.rows[5]; // t = 1.0
         assert!((r.gap_long_m - 15.5).abs() < 1e-6, "{}", r.gap_long_m);

@@ -331,6 +331,7 @@ mod tests {
         let pts = trace(
             &ev,
             &road,
+            &crate::features::Traffic::empty(),
             &e,
             &o,
             None,

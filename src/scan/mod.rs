@@ -62,6 +62,7 @@ pub use scorer::{TtcRule, WindowScorer, WindowTiming};
 
 use crate::condition::{condition_frame, ConditionConfig, Conditioned};
 use crate::fault::FaultConfig;
+use crate::features::Traffic;
 use crate::frame::{ActorTrack, FrameError, ObjectClass, TrajectoryFrame};
 use crate::road::RoadFrame;
 use contact::ContactConfig;
@@ -359,9 +360,9 @@ pub fn scan_conditioned(
     let nf = scorer.n_features();
     // One road frame per ego, from its whole conditioned track (features, proximity and fault
     // share it; a gap splits the pairs, not the road).
-    let mut roads: Vec<Option<RoadFrame>> = vec![None; tracks.len()];
+    let mut roads: Vec<Option<(RoadFrame, Traffic)>> = vec![None; tracks.len()];
     let p = &settings.proximity;
-    let built: Vec<(usize, RoadFrame)> = egos
+    let built: Vec<(usize, RoadFrame, Traffic)> = egos
         .par_iter()
         .map(|&e| {
             let mut road = RoadFrame::from_track(&tracks[e], p.lane_width_m);
@@ -372,16 +373,25 @@ pub fn scan_conditioned(
                     .collect();
                 road.choose_lane_width(p.lane_width_m, true, &others);
             }
-            (e, road)
+            let traffic = if scorer.uses_traffic() {
+                let (t0, t1) = tracks[e].time_range();
+                Traffic::around(&tracks, tracks[e].actor_id, &settings.classes, c.max_gap_s)
+                    .with_grid(&road, scorer.timing().step_s, t0, t1)
+            } else {
+                Traffic::empty()
+            };
+            (e, road, traffic)
         })
         .collect();
-    for (e, r) in built {
-        roads[e] = Some(r);
+    for (e, r, t) in built {
+        roads[e] = Some((r, t));
     }
     let scan_one = |batch: &mut Batch, (e, ego, other): &(usize, ActorTrack, ActorTrack)| {
-        let road = roads[*e].as_ref().expect("a road frame per ego");
+        let (road, traffic) = roads[*e].as_ref().expect("a road frame per ego");
         let touches = collision::contacts(ego, other, settings.contact_step_s, &settings.contact);
-        let mut r = scan_pair(road, ego, other, &touches, scorer, settings, fault, batch);
+        let mut r = scan_pair(
+            road, traffic, ego, other, &touches, scorer, settings, fault, batch,
+        );
         // Touches are per unordered pair: in each-vehicle mode the lower id reports them.
         if each && ego.actor_id > other.actor_id {
             r.events.retain(|ev| ev.kind == EventKind::Alert);

@@ -2,7 +2,7 @@
 //! and the model's batch scoring and stored threshold.
 
 use super::{WindowScorer, WindowTiming};
-use crate::features::window_features;
+use crate::features::{window_features, Traffic};
 use crate::frame::ActorTrack;
 use crate::mlcp::Mlcp;
 use crate::road::RoadFrame;
@@ -45,15 +45,19 @@ impl WindowScorer for MlcpScorer {
     fn n_features(&self) -> usize {
         self.model.spec().n_features()
     }
+    fn uses_traffic(&self) -> bool {
+        true
+    }
     fn features(
         &self,
         road: &RoadFrame,
+        traffic: &Traffic,
         ego: &ActorTrack,
         other: &ActorTrack,
         t_end: f64,
         out: &mut [f64],
     ) -> bool {
-        window_features(self.model.spec(), road, ego, other, t_end, out).is_ok()
+        window_features(self.model.spec(), road, traffic, ego, other, t_end, out).is_ok()
     }
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>) {
         out.clear();

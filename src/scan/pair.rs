@@ -6,6 +6,7 @@ use super::cursor::{Cursor, Slicer};
 use super::events::{preceding_alert, AlertGrouper, Event, EventKind};
 use super::{ScanSettings, WindowScorer};
 use crate::fault::{attribute, attribute_span, FaultConfig};
+use crate::features::Traffic;
 use crate::frame::{ActorTrack, Sample};
 use crate::road::RoadFrame;
 
@@ -70,13 +71,14 @@ pub struct PairScan {
     pub n_windows: usize,
 }
 
-/// Scans the pair (`ego`, `other`) in `road`, the road frame of the ego's whole track.
-/// `touches`: the pair's touches in time order, computed by the caller
+/// Scans the pair (`ego`, `other`) in `road`, the road frame of the ego's whole track, with
+/// `traffic`, the actors other than the ego. `touches`: the pair's touches in time order, computed by the caller
 /// ([`super::collision::contacts`]; collisions are per unordered pair): contacts, then possibly
 /// a collision, which ends the windows.
 #[allow(clippy::too_many_arguments)]
 pub fn scan_pair(
     road: &RoadFrame,
+    traffic: &Traffic,
     ego: &ActorTrack,
     other: &ActorTrack,
     touches: &[(f64, ContactFigures)],
@@ -126,7 +128,7 @@ pub fn scan_pair(
             let start = batch.rows.len();
             batch.rows.resize(start + nf, 0.0);
             let (e, o) = (se.slice(t_end - span, t_end), so.slice(t_end - span, t_end));
-            if !scorer.features(road, &e, &o, t_end, &mut batch.rows[start..]) {
+            if !scorer.features(road, traffic, &e, &o, t_end, &mut batch.rows[start..]) {
                 batch.rows.truncate(start);
                 continue;
             }

@@ -2,6 +2,7 @@
 //! scoring and the alert threshold ([`WindowScorer`]); and the time-to-collision rule
 //! ([`TtcRule`]), the baseline every MLCP is compared with.
 
+use crate::features::Traffic;
 use crate::frame::{ActorTrack, Sample};
 use crate::geom::Obb;
 use crate::road::RoadFrame;
@@ -25,11 +26,18 @@ pub trait WindowScorer: Send + Sync {
     fn timing(&self) -> WindowTiming;
     /// Number of features per window.
     fn n_features(&self) -> usize;
+    /// Whether [`WindowScorer::features`] reads the third actors (else callers may pass
+    /// [`Traffic::empty`] and skip building one).
+    fn uses_traffic(&self) -> bool {
+        false
+    }
     /// Fills `out` (`n_features()` long) with the window ending at `t_end`; `false` when the
-    /// window cannot be built (outside the tracks). `road` is the road frame of the ego's track.
+    /// window cannot be built (outside the tracks). `road` is the road frame of the ego's track,
+    /// `traffic` the actors other than the ego.
     fn features(
         &self,
         road: &RoadFrame,
+        traffic: &Traffic,
         ego: &ActorTrack,
         other: &ActorTrack,
         t_end: f64,
@@ -97,6 +105,7 @@ impl WindowScorer for TtcRule {
     fn features(
         &self,
         _road: &RoadFrame,
+        _traffic: &Traffic,
         ego: &ActorTrack,
         other: &ActorTrack,
         t_end: f64,

@@ -17,6 +17,7 @@
 
 use super::events::{Event, EventKind};
 use super::{in_proximity, ScanSettings, TtcRule, WindowScorer};
+use crate::features::Traffic;
 use crate::frame::{ActorTrack, Sample};
 use crate::geom::Obb;
 use crate::road::RoadFrame;
@@ -133,10 +134,12 @@ fn road_pose(road: &RoadFrame, x: &Sample, hint: &mut usize) -> [f64; 3] {
 /// The trace of `ev`: poses on the scorer's R grid over
 /// `[start_t − TRACE_BEFORE_S, end_t + TRACE_AFTER_S]` (within both tracks), with the score of
 /// every window the scanner would have scored there. `contact` is the pair's first contact;
-/// `road` the road frame of the ego's track.
+/// `road` the road frame of the ego's track, `traffic` the actors other than the ego.
+#[allow(clippy::too_many_arguments)]
 pub fn trace(
     ev: &Event,
     road: &RoadFrame,
+    traffic: &Traffic,
     ego: &ActorTrack,
     other: &ActorTrack,
     contact: Option<f64>,
@@ -168,7 +171,7 @@ pub fn trace(
         rows.resize(start + nf, 0.0);
         let scorable = contact.is_none_or(|tc| t <= tc)
             && in_proximity(road, &e, &o, settings)
-            && scorer.features(road, ego, other, t, &mut rows[start..]);
+            && scorer.features(road, traffic, ego, other, t, &mut rows[start..]);
         if scorable {
             scored.push(points.len());
         } else {
@@ -252,6 +255,7 @@ mod tests {
         let tr = trace(
             &collision(3.1),
             &RoadFrame::from_track(&e, 3.5),
+            &Traffic::empty(),
             &e,
             &o,
             Some(3.1),

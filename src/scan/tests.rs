@@ -38,6 +38,7 @@ impl WindowScorer for NearScorer {
     fn features(
         &self,
         _road: &crate::road::RoadFrame,
+        _traffic: &crate::features::Traffic,
         ego: &ActorTrack,
         other: &ActorTrack,
         t_end: f64,

@@ -3,10 +3,9 @@
 //! not depend on the bundled model).
 #![allow(dead_code)]
 
-use mlcp_audit::features::{window_features, FeatureSpec};
+use mlcp_audit::features::{frame_window, FeatureSpec};
 use mlcp_audit::frame::TrajectoryFrame;
 use mlcp_audit::mlcp::{fit_forest, ForestParams, Mlcp, ModelCard, ModelSource};
-use mlcp_audit::road::RoadFrame;
 use mlcp_audit::scan::collision::first_contact;
 use mlcp_audit::scan::scripted::{frame, Script};
 use rand::rngs::StdRng;
@@ -102,43 +101,21 @@ pub fn fixture_model() -> Mlcp {
             (spec.lead_s + 0.2, 1),
             (spec.lead_s + 4.0, 0),
         ] {
-            if window_features(
-                &spec,
-                &RoadFrame::from_track(&e, 3.5),
-                &e,
-                &o,
-                tc - lead,
-                &mut row,
-            )
-            .is_ok()
-            {
+            if frame_window(&spec, &f, 0, 1, tc - lead, &mut row).is_ok() {
                 x.extend_from_slice(&row);
                 y.push(label);
             }
         }
         let g = near_miss(2000 + seed);
-        let (e, o) = (g.track(0).unwrap(), g.track(1).unwrap());
         for t in [tc - spec.lead_s, r.gen_range(2.5..11.0)] {
-            if window_features(&spec, &RoadFrame::from_track(&e, 3.5), &e, &o, t, &mut row).is_ok()
-            {
+            if frame_window(&spec, &g, 0, 1, t, &mut row).is_ok() {
                 x.extend_from_slice(&row);
                 y.push(0);
             }
         }
         let h = safe(3000 + seed, 12.0);
-        let e = h.track(0).unwrap();
         for id in 1..=3 {
-            let o = h.track(id).unwrap();
-            if window_features(
-                &spec,
-                &RoadFrame::from_track(&e, 3.5),
-                &e,
-                &o,
-                r.gen_range(2.5..11.0),
-                &mut row,
-            )
-            .is_ok()
-            {
+            if frame_window(&spec, &h, 0, id, r.gen_range(2.5..11.0), &mut row).is_ok() {
                 x.extend_from_slice(&row);
                 y.push(0);
             }
