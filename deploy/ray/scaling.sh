@@ -11,7 +11,9 @@ cd "$(dirname "$0")/../.."
 py="$1"; copies="${2:-10}"; shards="${3:-8}"
 ray_bin="$(dirname "$py")/ray"
 cargo build --release -q --bin mlcp-audit
-bin="$PWD/${CARGO_TARGET_DIR:-target}/release/mlcp-audit"
+td="${CARGO_TARGET_DIR:-target}"
+case "$td" in /*) ;; *) td="$PWD/$td" ;; esac
+bin="$td/release/mlcp-audit"
 work="$(mktemp -d /tmp/ray-scaling-XXXX)"; trap 'rm -rf "$work"' EXIT
 for c in $(seq "$copies"); do
   mkdir -p "$work/logs/$c"
