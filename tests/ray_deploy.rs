@@ -82,7 +82,7 @@ impl Cluster {
             std::thread::sleep(Duration::from_millis(50));
         }
         let out = cluster
-            .ns_cmd(&cluster.ray())
+            .ns_cmd(cluster.ray())
             .args([
                 "start",
                 "--head",
@@ -238,7 +238,7 @@ fn shard_scans(out: &Path) -> Vec<(u32, u32)> {
         let is_scan = args.first().is_some_and(|a| a.ends_with("mlcp-audit"))
             && args.iter().any(|a| a == "scan")
             && args.iter().any(|a| a == "--shard")
-            && args.iter().any(|a| *a == needle);
+            && args.contains(&needle);
         if !is_scan {
             continue;
         }
