@@ -15,8 +15,10 @@ finished and the result does not depend on which worker ran what.
 Arguments after `--` are passed to every `scan` unchanged (`--model FILE`, `--ttc S`,
 `--scan-config FILE`, ...). The binary and any file named there must exist at the same path on
 every node (or be an object-store location). Exit status: 0 when every shard and the report
-succeeded, 1 when a shard failed after its retries (the shards that finished are kept; a rerun
-with the same arguments resumes), 2 on bad arguments or a failed listing.
+succeeded, 1 when a shard failed after its retries or the report failed (the shards that
+finished are kept; a rerun with the same arguments resumes), 2 on bad arguments or a failed
+listing (a prefix that cannot be listed; an unreadable local file is not one: it becomes an
+`error` row of its shard).
 """
 
 from __future__ import annotations
@@ -82,8 +84,11 @@ def scan_shard(binary: str, inputs: list[str], out: str, shard: int, shards: int
 def list_inputs(binary: str, inputs: list[str]) -> list[str]:
     """The log locations under `inputs`, as `scan` itself would find them (`mlcp-audit ls`)."""
     proc = subprocess.run([binary, "ls", *inputs, "--json"], capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise SystemExit(f"error: listing {' '.join(inputs)} failed: {proc.stderr.strip()}")
+    # 4: some local path could not be read; it is listed as an error row, and `scan` reports it
+    # as an `error` row of its shard, so the run goes on.
+    if proc.returncode not in (0, 4):
+        print(f"error: listing {' '.join(inputs)} failed: {proc.stderr.strip()}", file=sys.stderr)
+        sys.exit(2)
     return [json.loads(line)["location"] for line in proc.stdout.splitlines() if line.strip()]
 
 
