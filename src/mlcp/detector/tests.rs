@@ -87,7 +87,9 @@ fn lstm_of_the_wrong_width_is_refused() {
 #[test]
 fn dtw_svm_model_round_trips_and_scores_with_our_kernel() {
     let spec = FeatureSpec::default();
-    let (x, y) = windows(&spec, 200);
+    // smartcore's SVC needs more training windows than features per window (220).
+    let n = 300;
+    let (x, y) = windows(&spec, n);
     let nf = spec.n_features();
     let p = DtwSvmParams::default();
     let svm = DtwSvm::fit(&x, &y, nf, spec.step_features.len(), &p).unwrap();
@@ -112,7 +114,7 @@ fn dtw_svm_model_round_trips_and_scores_with_our_kernel() {
         .zip(&y)
         .filter(|(s, &y)| (**s > 0.5) == (y == 1))
         .count();
-    assert!(right >= 180, "{right}/200");
+    assert!(right >= n * 9 / 10, "{right}/{n}");
 }
 
 #[test]
