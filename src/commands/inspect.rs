@@ -126,21 +126,32 @@ fn inspect_one(path: PathBuf, kind: DiscoveredKind, opts: &ReadOptions) -> LogRe
             rep.error = Some(e.to_string());
         }
         DiscoveredKind::Log(LogFormat::Mcap) if !describe_mcap(&mut rep, opts) => {}
-        DiscoveredKind::Log(_) => match read_log(&rep.path, opts) {
-            Ok(log) => {
-                let (t0, t1) = log.frame.time_range();
-                rep.duration_s = Some(t1 - t0);
-                rep.ego_id = log.frame.ego_id();
-                rep.actors = actor_stats(&log.frame);
-                rep.meta = Some(log.meta);
-            }
-            Err(e) => {
-                rep.status = "error";
-                rep.error = Some(e.to_string());
-            }
-        },
+        DiscoveredKind::Log(_) => {
+            let read = read_log(&rep.path, opts);
+            describe_read(&mut rep, read);
+        }
     }
     rep
+}
+
+/// What a log's frame says (duration, ego, actors, metadata) into `rep`, or its read error.
+fn describe_read(
+    rep: &mut LogReport,
+    read: Result<crate::ingest::Log, crate::ingest::IngestError>,
+) {
+    match read {
+        Ok(log) => {
+            let (t0, t1) = log.frame.time_range();
+            rep.duration_s = Some(t1 - t0);
+            rep.ego_id = log.frame.ego_id();
+            rep.actors = actor_stats(&log.frame);
+            rep.meta = Some(log.meta);
+        }
+        Err(e) => {
+            rep.status = "error";
+            rep.error = Some(e.to_string());
+        }
+    }
 }
 
 /// A local file found by walking, or an object listed.
@@ -178,19 +189,7 @@ fn inspect_remote(input: &Input, opts: &ReadOptions) -> LogReport {
                     "an object in storage: read by ranged requests (summary and chunks); the container is not described".into(),
                 );
             }
-            match input.read(opts) {
-                Ok(log) => {
-                    let (t0, t1) = log.frame.time_range();
-                    rep.duration_s = Some(t1 - t0);
-                    rep.ego_id = log.frame.ego_id();
-                    rep.actors = actor_stats(&log.frame);
-                    rep.meta = Some(log.meta);
-                }
-                Err(e) => {
-                    rep.status = "error";
-                    rep.error = Some(e.to_string());
-                }
-            }
+            describe_read(&mut rep, input.read(opts));
         }
     }
     rep
