@@ -274,7 +274,7 @@ fn assert_each_once(out: &Path, expect_logs: usize) {
 fn ray_fleet_scan_equals_plain_scan_and_survives_a_killed_worker() {
     let work = tempfile::tempdir().unwrap();
     let expected = plain_events();
-    let n_logs = manifest_free_count();
+    let n_logs = listed_log_count();
     let cluster = Cluster::start();
 
     // 1. A clean run over 4 shards: the same events as the plain scan, each log once.
@@ -299,14 +299,7 @@ fn ray_fleet_scan_equals_plain_scan_and_survives_a_killed_worker() {
     // 2. Kill the Ray worker of a running shard once it has finished some logs: Ray retries the
     // task, the retry resumes from the manifest, and the result is the same.
     let out = work.path().join("killed");
-    let mut child = cluster
-        .driver(&inputs(), &out, &["--shards", "2", "--retries", "2"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let killed = kill_a_worker_mid_shard(&out, &mut child);
-    let r = child.wait_with_output().unwrap();
+    let (killed, r) = run_killing_a_worker(&cluster, &out, &["--shards", "2", "--retries", "2"]);
     assert!(
         r.status.success(),
         "driver after a killed worker:\n{}",
@@ -335,17 +328,10 @@ fn ray_fleet_scan_equals_plain_scan_and_survives_a_killed_worker() {
 fn ray_shard_that_fails_for_good_fails_the_driver_and_a_rerun_resumes() {
     let work = tempfile::tempdir().unwrap();
     let expected = plain_events();
-    let n_logs = manifest_free_count();
+    let n_logs = listed_log_count();
     let cluster = Cluster::start();
     let out = work.path().join("fleet");
-    let mut child = cluster
-        .driver(&inputs(), &out, &["--shards", "2", "--retries", "0"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let killed = kill_a_worker_mid_shard(&out, &mut child);
-    let r = child.wait_with_output().unwrap();
+    let (killed, r) = run_killing_a_worker(&cluster, &out, &["--shards", "2", "--retries", "0"]);
     assert!(
         killed.is_some(),
         "no shard was caught mid-run:\n{}",
@@ -379,7 +365,7 @@ fn ray_shard_that_fails_for_good_fails_the_driver_and_a_rerun_resumes() {
 }
 
 /// How many logs the inputs hold, by `mlcp-audit ls` (the listing the driver uses).
-fn manifest_free_count() -> usize {
+fn listed_log_count() -> usize {
     let out = Command::new(BIN)
         .arg("ls")
         .args(inputs())
@@ -393,6 +379,19 @@ fn manifest_free_count() -> usize {
         .count();
     assert!(n >= 100, "the SUMO corpus has 104 CSV logs, ls found {n}");
     n
+}
+
+/// Runs the driver and kills a Ray worker mid-shard ([`kill_a_worker_mid_shard`]); returns the
+/// killed worker's pid (None if every shard finished first) and the driver's output.
+fn run_killing_a_worker(cluster: &Cluster, out: &Path, extra: &[&str]) -> (Option<u32>, Output) {
+    let mut child = cluster
+        .driver(&inputs(), out, extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let killed = kill_a_worker_mid_shard(out, &mut child);
+    (killed, child.wait_with_output().unwrap())
 }
 
 /// Waits until a shard's manifest has a line and its scan is still running, then kills that

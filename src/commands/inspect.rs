@@ -104,18 +104,25 @@ pub fn run(ctx: &Ctx, args: &InspectArgs) -> anyhow::Result<Outcome> {
     })
 }
 
+impl LogReport {
+    /// A report for `path` that says nothing yet but "ok".
+    fn ok(path: PathBuf) -> Self {
+        LogReport {
+            path,
+            status: "ok",
+            error: None,
+            meta: None,
+            duration_s: None,
+            ego_id: None,
+            actors: Vec::new(),
+            mcap: None,
+            notes: Vec::new(),
+        }
+    }
+}
+
 fn inspect_one(path: PathBuf, kind: DiscoveredKind, opts: &ReadOptions) -> LogReport {
-    let mut rep = LogReport {
-        path,
-        status: "ok",
-        error: None,
-        meta: None,
-        duration_s: None,
-        ego_id: None,
-        actors: Vec::new(),
-        mcap: None,
-        notes: Vec::new(),
-    };
+    let mut rep = LogReport::ok(path);
     match kind {
         DiscoveredKind::Skipped(why) => {
             rep.status = "skipped";
@@ -163,17 +170,7 @@ enum Either {
 /// An object in storage (or a location that could not be listed): read through storage; an
 /// MCAP object's container is not described (only its summary and chunks are fetched).
 fn inspect_remote(input: &Input, opts: &ReadOptions) -> LogReport {
-    let mut rep = LogReport {
-        path: PathBuf::from(&input.name),
-        status: "ok",
-        error: None,
-        meta: None,
-        duration_s: None,
-        ego_id: None,
-        actors: Vec::new(),
-        mcap: None,
-        notes: Vec::new(),
-    };
+    let mut rep = LogReport::ok(PathBuf::from(&input.name));
     match input.classify() {
         Kind::Skipped(why) => {
             rep.status = "skipped";
