@@ -81,21 +81,35 @@ impl Cluster {
             );
             std::thread::sleep(Duration::from_millis(50));
         }
-        let out = cluster
-            .ns_cmd(cluster.ray())
-            .args([
-                "start",
-                "--head",
-                "--node-ip-address=127.0.0.1",
-                "--num-cpus=2",
-            ])
-            .arg(format!("--port={port}"))
-            .args(["--include-dashboard=false", "--disable-usage-stats"])
-            .arg(format!("--temp-dir={}", cluster._temp.path().display()))
-            .output()
-            .unwrap();
-        assert!(out.status.success(), "ray start failed:\n{}", text(&out));
-        cluster
+        // `ray start` was once seen to hang here with its GCS up and no raylet: give each try
+        // 120 s (coreutils `timeout`), and try twice before failing.
+        let mut last = None;
+        for _ in 0..2 {
+            let out = cluster
+                .ns_cmd("timeout")
+                .args(["--kill-after=5", "120"])
+                .arg(cluster.ray())
+                .args([
+                    "start",
+                    "--head",
+                    "--node-ip-address=127.0.0.1",
+                    "--num-cpus=2",
+                ])
+                .arg(format!("--port={port}"))
+                .args(["--include-dashboard=false", "--disable-usage-stats"])
+                .arg(format!("--temp-dir={}", cluster._temp.path().display()))
+                .output()
+                .unwrap();
+            if out.status.success() {
+                return cluster;
+            }
+            let _ = cluster
+                .ns_cmd(cluster.ray())
+                .args(["stop", "--force"])
+                .output();
+            last = Some(out);
+        }
+        panic!("ray start failed twice:\n{}", text(&last.unwrap()));
     }
 
     fn ray(&self) -> PathBuf {
