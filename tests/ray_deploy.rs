@@ -49,8 +49,21 @@ struct Cluster {
 static PORT: AtomicU16 = AtomicU16::new(6390);
 
 impl Cluster {
+    /// Up to three tries, each in a new namespace with a new port and temp dir; a failure shows
+    /// every try's `ray start` output and the tail of its GCS and raylet logs.
     fn start() -> Cluster {
         let python = python();
+        let mut failures = Vec::new();
+        for _ in 0..3 {
+            match Cluster::try_start(&python) {
+                Ok(c) => return c,
+                Err(e) => failures.push(e),
+            }
+        }
+        panic!("ray start failed three times:\n{}", failures.join("\n\n"));
+    }
+
+    fn try_start(python: &Path) -> Result<Cluster, String> {
         let holder = Command::new("unshare")
             .args(["--net", "--", "sleep", "3600"])
             .spawn()
@@ -62,54 +75,77 @@ impl Cluster {
         let port = PORT.fetch_add(1, Ordering::SeqCst);
         let cluster = Cluster {
             holder,
-            python,
+            python: python.to_path_buf(),
             port,
             _temp: temp,
         };
-        // The namespace exists once `unshare` has exec'd `sleep`.
+        cluster.wait_for_namespace()?;
+        // `ray start` was once seen to hang with its GCS up and no raylet: coreutils `timeout`.
+        let out = cluster
+            .ns_cmd("timeout")
+            .args(["--kill-after=5", "120"])
+            .arg(cluster.ray())
+            .args([
+                "start",
+                "--head",
+                "--node-ip-address=127.0.0.1",
+                "--num-cpus=2",
+            ])
+            .arg(format!("--port={port}"))
+            .args(["--include-dashboard=false", "--disable-usage-stats"])
+            .arg(format!("--temp-dir={}", cluster._temp.path().display()))
+            .output()
+            .unwrap();
+        if out.status.success() {
+            return Ok(cluster);
+        }
+        Err(format!("{}\n{}", text(&out), cluster.log_tails()))
+    }
+
+    /// `unshare` is the holder's pid before and after it creates the namespace, so `nsenter` into
+    /// it too early enters this process's own namespace: wait until the holder's namespace is a
+    /// new one, then bring its loopback up and check that it is up.
+    fn wait_for_namespace(&self) -> Result<(), String> {
+        let own = std::fs::read_link("/proc/self/ns/net").map_err(|e| e.to_string())?;
+        let theirs = format!("/proc/{}/ns/net", self.holder.id());
         let deadline = Instant::now() + Duration::from_secs(10);
-        while cluster
-            .ns_cmd("ip")
-            .args(["link", "set", "lo", "up"])
-            .status()
-            .map(|s| !s.success())
-            .unwrap_or(true)
-        {
-            assert!(
-                Instant::now() < deadline,
-                "could not enter the test's network namespace"
-            );
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        // `ray start` was once seen to hang here with its GCS up and no raylet: give each try
-        // 120 s (coreutils `timeout`), and try twice before failing.
-        let mut last = None;
-        for _ in 0..2 {
-            let out = cluster
-                .ns_cmd("timeout")
-                .args(["--kill-after=5", "120"])
-                .arg(cluster.ray())
-                .args([
-                    "start",
-                    "--head",
-                    "--node-ip-address=127.0.0.1",
-                    "--num-cpus=2",
-                ])
-                .arg(format!("--port={port}"))
-                .args(["--include-dashboard=false", "--disable-usage-stats"])
-                .arg(format!("--temp-dir={}", cluster._temp.path().display()))
-                .output()
-                .unwrap();
-            if out.status.success() {
-                return cluster;
+        while std::fs::read_link(&theirs).ok().is_none_or(|ns| ns == own) {
+            if Instant::now() > deadline {
+                return Err("unshare made no new network namespace within 10 s".into());
             }
-            let _ = cluster
-                .ns_cmd(cluster.ray())
-                .args(["stop", "--force"])
-                .output();
-            last = Some(out);
+            std::thread::sleep(Duration::from_millis(20));
         }
-        panic!("ray start failed twice:\n{}", text(&last.unwrap()));
+        let up = self.ns_cmd("ip").args(["link", "set", "lo", "up"]).output();
+        let show = self
+            .ns_cmd("ip")
+            .args(["-o", "link", "show", "lo"])
+            .output();
+        match (up, show) {
+            (Ok(u), Ok(s))
+                if u.status.success() && String::from_utf8_lossy(&s.stdout).contains(",UP") =>
+            {
+                Ok(())
+            }
+            (u, s) => Err(format!("loopback not up in the namespace: {u:?} {s:?}")),
+        }
+    }
+
+    /// The last lines of the GCS and raylet logs of this cluster's session.
+    fn log_tails(&self) -> String {
+        let logs = self._temp.path().join("session_latest/logs");
+        let mut tails = String::new();
+        for name in [
+            "gcs_server.out",
+            "gcs_server.err",
+            "raylet.out",
+            "raylet.err",
+        ] {
+            let body = std::fs::read_to_string(logs.join(name)).unwrap_or_default();
+            let lines: Vec<&str> = body.lines().collect();
+            let tail = lines[lines.len().saturating_sub(15)..].join("\n");
+            tails.push_str(&format!("--- {name}\n{tail}\n"));
+        }
+        tails
     }
 
     fn ray(&self) -> PathBuf {
