@@ -16,10 +16,10 @@ data="${1:-data/gen-default}"
 out="${2:-reports/eval-seq}"
 if [ "${PROFILE:-release}" = dev ]; then
   cargo build --features lstm
-  bin=target/debug/mlcp-audit
+  bin="${CARGO_TARGET_DIR:-target}/debug/mlcp-audit"
 else
   cargo build --release --features lstm
-  bin=target/release/mlcp-audit
+  bin="${CARGO_TARGET_DIR:-target}/release/mlcp-audit"
 fi
 if [ ! -f "$data/paths.parquet" ]; then
   "$bin" generate --seed 0 --scenarios 60 --out "$data"

@@ -268,31 +268,202 @@ pub fn window_features(
     if !t_end.is_finite() {
         return Err(WindowError::NonFiniteTime(t_end));
     }
-    let t_start = t_end - (n_steps - 1) as f64 * spec.step_s;
-    let mut hint = road.seg_at_time(t_start);
-    let mut hint_o = hint;
-    let mut anchor = StepAnchor { d: 0.0 };
-    for (k, chunk) in out.chunks_exact_mut(per).enumerate() {
-        let t = t_end - (n_steps - 1 - k) as f64 * spec.step_s;
-        let e = state_at(ego, t)?;
-        let o = state_at(other, t)?;
-        let re = road.pose(&e, hint);
-        let ro = road.pose(&o, hint_o);
-        (hint, hint_o) = (re.seg, ro.seg);
-        if k == 0 {
-            anchor = StepAnchor::from_ego(&re);
+    // A window ending exactly on the R grid (as a scan's do) has its steps at m·R, as the
+    // scan's [`StepCache`] computes them.
+    let k_end = (t_end / spec.step_s).round();
+    let on_grid = k_end * spec.step_s == t_end;
+    let step_t = |back: usize| {
+        if on_grid {
+            (k_end - back as f64) * spec.step_s
+        } else {
+            t_end - back as f64 * spec.step_s
         }
-        let (pair, intent) = chunk.split_at_mut(PAIR_FEATURES.len());
-        step_features(&e, &re, &ro, &anchor, spec.ttc_cap_s, pair);
-        let ids = (ego.actor_id, other.actor_id);
-        intent_features(road, traffic, t, ids.0, ids.1, &re, &ro, intent);
-        // On a 1 µ grid: a value that is exactly 0 on a straight road (a tree may split there)
-        // stays 0 when the same log comes in a rotated or far-away map frame (±1e-9 m).
-        chunk
-            .iter_mut()
-            .for_each(|v| *v = (*v * QUANTUM_INV).round() / QUANTUM_INV);
+    };
+    let seg = road.seg_at_time(step_t(n_steps - 1));
+    let mut hints = (seg, seg);
+    let mut anchor_d = 0.0;
+    for (k, chunk) in out.chunks_exact_mut(per).enumerate() {
+        let t = step_t(n_steps - 1 - k);
+        let step = PairStep::at(spec, road, traffic, ego, other, t, hints)?;
+        hints = step.segs;
+        if k == 0 {
+            anchor_d = step.ego_d;
+        }
+        step.write(anchor_d, chunk);
     }
     Ok(())
+}
+
+/// Index of `lane_offset` in [`STEP_FEATURES`]: the one feature that depends on the window (on
+/// the ego's d at its first step), not only on the step.
+const LANE_OFFSET: usize = 12;
+const _: () = assert!(matches!(
+    PAIR_FEATURES[LANE_OFFSET].as_bytes(),
+    b"lane_offset"
+));
+
+/// One step of a pair's window, which every window holding that step shares: the quantised
+/// [`STEP_FEATURES`] (`lane_offset` is filled in by [`PairStep::write`]), the two road offsets
+/// `lane_offset` is made of, and the road segments of both (hints for the next step).
+#[derive(Clone, Copy, Debug)]
+struct PairStep {
+    feats: [f64; STEP_FEATURES.len()],
+    ego_d: f64,
+    other_d: f64,
+    segs: (usize, usize),
+}
+
+impl PairStep {
+    #[allow(clippy::too_many_arguments)]
+    fn at(
+        spec: &FeatureSpec,
+        road: &RoadFrame,
+        traffic: &Traffic,
+        ego: &ActorTrack,
+        other: &ActorTrack,
+        t: f64,
+        hints: (usize, usize),
+    ) -> Result<PairStep, WindowError> {
+        let e = state_at(ego, t)?;
+        let o = state_at(other, t)?;
+        let re = road.pose(&e, hints.0);
+        let ro = road.pose(&o, hints.1);
+        let mut feats = [0.0; STEP_FEATURES.len()];
+        let (pair, intent) = feats.split_at_mut(PAIR_FEATURES.len());
+        step_features(
+            &e,
+            &re,
+            &ro,
+            &StepAnchor::from_ego(&re),
+            spec.ttc_cap_s,
+            pair,
+        );
+        intent_features(
+            road,
+            traffic,
+            t,
+            ego.actor_id,
+            other.actor_id,
+            &re,
+            &ro,
+            intent,
+        );
+        feats.iter_mut().for_each(|v| *v = quantise(*v));
+        Ok(PairStep {
+            feats,
+            ego_d: re.d,
+            other_d: ro.d,
+            segs: (re.seg, ro.seg),
+        })
+    }
+
+    /// The step's features in a window whose first step has the ego at `anchor_d`.
+    fn write(&self, anchor_d: f64, out: &mut [f64]) {
+        out.copy_from_slice(&self.feats);
+        out[LANE_OFFSET] = quantise(self.other_d - anchor_d);
+    }
+}
+
+/// `v` on the 1 µ grid: a value that is exactly 0 on a straight road (a tree may split there)
+/// stays 0 when the same log comes in a rotated or far-away map frame (±1e-9 m).
+#[inline]
+fn quantise(v: f64) -> f64 {
+    round_half_away(v * QUANTUM_INV) / QUANTUM_INV
+}
+
+/// `f64::round` (half away from zero) without the libm call it compiles to on baseline x86-64
+/// (9 % of a scan's instructions went there): truncate through i64, then compare the fraction,
+/// which is exact below 2^52; at and above it every double is already an integer.
+#[inline]
+fn round_half_away(x: f64) -> f64 {
+    const EXACT: f64 = 4_503_599_627_370_496.0; // 2^52
+    if x.is_nan() || x.abs() >= EXACT {
+        return x; // NaN, infinite or already integral
+    }
+    let t = x as i64 as f64;
+    let f = x - t;
+    let r = if f >= 0.5 {
+        t + 1.0
+    } else if f <= -0.5 {
+        t - 1.0
+    } else {
+        t
+    };
+    // round(-0.3) is -0.0.
+    r.copysign(x)
+}
+
+/// The steps of one pair on the grid t = m·R, kept for the windows that share them: a scan's
+/// windows end on consecutive grid points, so each new window needs one new step, not
+/// `n_steps`. [`StepCache::window`] writes what [`window_features`] writes for t_end = k·R, bit
+/// for bit: both put the steps at m·R, and the road projection does not depend on its hint
+/// ([`RoadFrame::project`]). Clear it between pairs.
+#[derive(Clone, Debug, Default)]
+pub struct StepCache {
+    slots: Vec<Option<(i64, PairStep)>>,
+}
+
+impl StepCache {
+    /// Forgets every step (a new pair, road or traffic).
+    pub fn clear(&mut self) {
+        self.slots.iter_mut().for_each(|s| *s = None);
+    }
+
+    /// [`window_features`] of the window whose last step is at grid point `k_end` (t = k_end·R),
+    /// reusing the steps of earlier windows of the same pair.
+    #[allow(clippy::too_many_arguments)]
+    pub fn window(
+        &mut self,
+        spec: &FeatureSpec,
+        road: &RoadFrame,
+        traffic: &Traffic,
+        ego: &ActorTrack,
+        other: &ActorTrack,
+        k_end: i64,
+        out: &mut [f64],
+    ) -> Result<(), WindowError> {
+        let n_steps = spec.n_steps();
+        let per = STEP_FEATURES.len();
+        if out.len() != n_steps * per {
+            return Err(WindowError::BufferLength {
+                expected: n_steps * per,
+                found: out.len(),
+            });
+        }
+        if self.slots.len() != n_steps {
+            self.slots = vec![None; n_steps];
+        }
+        let slot = |m: i64| m.rem_euclid(n_steps as i64) as usize;
+        let m0 = k_end - (n_steps as i64 - 1);
+        let mut anchor_d = 0.0;
+        for (j, chunk) in out.chunks_exact_mut(per).enumerate() {
+            let m = m0 + j as i64;
+            let step = match self.slots[slot(m)] {
+                Some((tag, step)) if tag == m => step,
+                _ => {
+                    let t = m as f64 * spec.step_s;
+                    if !t.is_finite() {
+                        return Err(WindowError::NonFiniteTime(t));
+                    }
+                    let hints = match self.slots[slot(m - 1)] {
+                        Some((tag, prev)) if tag == m - 1 => prev.segs,
+                        _ => {
+                            let seg = road.seg_at_time(t);
+                            (seg, seg)
+                        }
+                    };
+                    let step = PairStep::at(spec, road, traffic, ego, other, t, hints)?;
+                    self.slots[slot(m)] = Some((m, step));
+                    step
+                }
+            };
+            if j == 0 {
+                anchor_d = step.ego_d;
+            }
+            step.write(anchor_d, chunk);
+        }
+        Ok(())
+    }
 }
 
 /// [`window_features`] of `other_id` relative to `ego_id` in `frame`, with the ego's road frame

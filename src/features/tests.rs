@@ -283,3 +283,82 @@ proptest! {
         }
     }
 }
+
+/// The step cache a scan uses writes what `window_features` writes for the same window, bit for
+/// bit: on the scan benchmark's pack (the ego and 8 others in three lanes, all 30 m/s, so each
+/// sits at the same place relative to the road frame's vertices every step) bent onto an arc
+/// of 300 m, where a lone window's search for the road segment starts elsewhere than the
+/// cache's; every window of every pair, with the third actors on the scan's grid, walking the
+/// grid with gaps (as a scan does while a pair is far apart).
+#[test]
+fn step_cache_windows_equal_window_features() {
+    use crate::scan::scripted::{frame, pace_pack};
+    let spec = FeatureSpec::default();
+    let straight = frame(&pace_pack(), 0.05, 120.0);
+    let bent = crate::sim::bend_frame(&straight, 1.0 / 300.0).unwrap();
+    let tracks = bent.tracks();
+    let ego = *tracks.iter().find(|t| t.role == Role::Ego).unwrap();
+    let road = RoadFrame::from_track(&ego, 3.5);
+    let third = tracks
+        .iter()
+        .filter(|t| t.actor_id != ego.actor_id)
+        .copied();
+    let traffic = Traffic::new(third.collect()).with_grid(&road, spec.step_s, 0.0, 120.0);
+    let (mut a, mut b) = (vec![0.0; spec.n_features()], vec![0.0; spec.n_features()]);
+    let (mut values, mut exact, mut windows) = (0usize, 0usize, 0usize);
+    let mut cache = StepCache::default();
+    for other in tracks.iter().filter(|t| t.actor_id != ego.actor_id) {
+        cache.clear();
+        let (lo, hi) = t_end_range(&spec, &ego, other).unwrap();
+        let k0 = (lo / spec.step_s).ceil() as i64 + 1;
+        let k1 = (hi / spec.step_s).floor() as i64 - 1;
+        for k in k0..=k1 {
+            // Skip some windows, as a scan skips a pair while it is far apart.
+            if k % 17 < 3 {
+                continue;
+            }
+            let t_end = k as f64 * spec.step_s;
+            window_features(&spec, &road, &traffic, &ego, other, t_end, &mut a).unwrap();
+            cache
+                .window(&spec, &road, &traffic, &ego, other, k, &mut b)
+                .unwrap();
+            windows += 1;
+            for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+                values += 1;
+                exact += usize::from(x.to_bits() == y.to_bits());
+                assert!(x.to_bits() == y.to_bits(), "k {k} feature {i}: {x} vs {y}");
+            }
+        }
+    }
+    assert!(windows > 3000, "{windows} windows");
+    assert_eq!(exact, values);
+    // Outside the tracks and a wrong buffer: the same errors.
+    let other = tracks.iter().find(|t| t.actor_id != ego.actor_id).unwrap();
+    cache.clear();
+    assert!(matches!(
+        cache.window(&spec, &road, &traffic, &ego, other, -5, &mut b),
+        Err(WindowError::OutsideTrack { .. })
+    ));
+    assert!(matches!(
+        cache.window(&spec, &road, &traffic, &ego, other, 100, &mut b[1..]),
+        Err(WindowError::BufferLength { .. })
+    ));
+}
+
+proptest! {
+    /// The quantiser's rounding is `f64::round`, bit for bit (including -0.0 and halves).
+    #[test]
+    fn round_half_away_is_f64_round(
+        x in prop_oneof![
+            any::<f64>(),
+            -1e12f64..1e12,
+            (-2_000_000i64..2_000_000).prop_map(|n| n as f64 * 0.5),
+            Just(0.49999999999999994), Just(-0.49999999999999994), Just(-0.0),
+            Just(4_503_599_627_370_495.5), Just(-4_503_599_627_370_495.5),
+            Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(f64::MIN_POSITIVE),
+        ]
+    ) {
+        let (a, b) = (round_half_away(x), x.round());
+        prop_assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "{x}: {a} vs {b}");
+    }
+}

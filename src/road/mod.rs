@@ -185,18 +185,15 @@ impl RoadFrame {
                 .saturating_sub(1)
                 .min(last);
         }
-        let mut dir = 0i8;
-        loop {
-            let (u, len) = self.along(i, lx, ly);
-            if u < 0.0 && i > 0 && dir <= 0 {
-                i -= 1;
-                dir = -1;
-            } else if u > len && i < last && dir >= 0 {
-                i += 1;
-                dir = 1;
-            } else {
-                break;
-            }
+        // The last segment whose start the point is past (u ≥ 0 there, u < 0 on the next):
+        // inside a bend two segments reach the point and outside one neither does, and this
+        // picks the same one from any hint, so a step's features do not depend on where the
+        // search started (the scan's step cache and a lone window agree bit for bit).
+        while i < last && self.along(i + 1, lx, ly).0 >= 0.0 {
+            i += 1;
+        }
+        while i > 0 && self.along(i, lx, ly).0 < 0.0 {
+            i -= 1;
         }
         self.frenet_on(i, lx, ly)
     }

@@ -2,7 +2,7 @@
 //! and the model's batch scoring and stored threshold.
 
 use super::{WindowScorer, WindowTiming};
-use crate::features::{window_features, Traffic};
+use crate::features::{window_features, StepCache, Traffic};
 use crate::frame::ActorTrack;
 use crate::mlcp::Mlcp;
 use crate::road::RoadFrame;
@@ -58,6 +58,21 @@ impl WindowScorer for MlcpScorer {
         out: &mut [f64],
     ) -> bool {
         window_features(self.model.spec(), road, traffic, ego, other, t_end, out).is_ok()
+    }
+    fn grid_features(
+        &self,
+        steps: &mut StepCache,
+        road: &RoadFrame,
+        traffic: &Traffic,
+        ego: &ActorTrack,
+        other: &ActorTrack,
+        k: i64,
+        out: &mut [f64],
+    ) -> bool {
+        let spec = self.model.spec();
+        steps
+            .window(spec, road, traffic, ego, other, k, out)
+            .is_ok()
     }
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>) {
         out.clear();

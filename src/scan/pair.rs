@@ -6,7 +6,7 @@ use super::cursor::{Cursor, Slicer};
 use super::events::{preceding_alert, AlertGrouper, Event, EventKind};
 use super::{ScanSettings, WindowScorer};
 use crate::fault::{attribute, attribute_span, FaultConfig};
-use crate::features::Traffic;
+use crate::features::{StepCache, Traffic};
 use crate::frame::{ActorTrack, Sample};
 use crate::road::RoadFrame;
 
@@ -41,6 +41,8 @@ pub struct Batch {
     rows: Vec<f64>,
     t_ends: Vec<f64>,
     scores: Vec<f64>,
+    /// The current pair's window steps ([`WindowScorer::grid_features`]).
+    steps: StepCache,
 }
 
 impl Batch {
@@ -49,6 +51,7 @@ impl Batch {
             rows: Vec::with_capacity(n_features * size),
             t_ends: Vec::with_capacity(size),
             scores: Vec::with_capacity(size),
+            steps: StepCache::default(),
         }
     }
 
@@ -107,13 +110,15 @@ pub fn scan_pair(
         let r = timing.step_s;
         let k0 = (lo / r - 1e-9).ceil() as i64;
         let k1 = (hi / r + 1e-9).floor() as i64;
+        batch.steps.clear();
         let (mut ce, mut co) = (Cursor::new(*ego), Cursor::new(*other));
         let (mut se, mut so) = (Slicer::new(*ego), Slicer::new(*other));
         // Windows read the tracks from t_end − Y to t_end (plus rounding room).
         let span = timing.window_s + r;
         let mut hints = [road.seg_at_time(lo); 2];
         for k in k0..=k1 {
-            let t_end = (k as f64 * r).clamp(lo, hi);
+            let on_grid = k as f64 * r;
+            let t_end = on_grid.clamp(lo, hi);
             let close = match (ce.pose(t_end), co.pose(t_end)) {
                 (Some(e), Some(o)) => {
                     let (c, h) = near(road, (e.x, e.y), (o.x, o.y), hints, settings);
@@ -128,7 +133,15 @@ pub fn scan_pair(
             let start = batch.rows.len();
             batch.rows.resize(start + nf, 0.0);
             let (e, o) = (se.slice(t_end - span, t_end), so.slice(t_end - span, t_end));
-            if !scorer.features(road, traffic, &e, &o, t_end, &mut batch.rows[start..]) {
+            let row = &mut batch.rows[start..];
+            // The first and last windows may be moved onto the tracks' ends (a rounding error
+            // off the grid): those are computed alone.
+            let built = if t_end == on_grid {
+                scorer.grid_features(&mut batch.steps, road, traffic, &e, &o, k, row)
+            } else {
+                scorer.features(road, traffic, &e, &o, t_end, row)
+            };
+            if !built {
                 batch.rows.truncate(start);
                 continue;
             }

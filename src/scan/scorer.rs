@@ -2,7 +2,7 @@
 //! scoring and the alert threshold ([`WindowScorer`]); and the time-to-collision rule
 //! ([`TtcRule`]), the baseline every MLCP is compared with.
 
-use crate::features::Traffic;
+use crate::features::{StepCache, Traffic};
 use crate::frame::{ActorTrack, Sample};
 use crate::geom::Obb;
 use crate::road::RoadFrame;
@@ -43,6 +43,25 @@ pub trait WindowScorer: Send + Sync {
         t_end: f64,
         out: &mut [f64],
     ) -> bool;
+    /// [`WindowScorer::features`] of the window ending on grid point `k` (t_end = k·step_s).
+    /// A scorer whose windows are rows of per-step features (the MLCP's) keeps the steps in
+    /// `steps`, which the windows ending on the next grid points share; the caller clears it
+    /// between pairs. By default, [`WindowScorer::features`] at k·step_s.
+    #[allow(clippy::too_many_arguments)]
+    fn grid_features(
+        &self,
+        steps: &mut StepCache,
+        road: &RoadFrame,
+        traffic: &Traffic,
+        ego: &ActorTrack,
+        other: &ActorTrack,
+        k: i64,
+        out: &mut [f64],
+    ) -> bool {
+        let _ = steps;
+        let t_end = k as f64 * self.timing().step_s;
+        self.features(road, traffic, ego, other, t_end, out)
+    }
     /// Scores `rows` (row-major, `n_features()` wide) into `out` (cleared first).
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>);
     /// Scores at or above this raise an alert.
