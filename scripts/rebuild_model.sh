@@ -5,7 +5,7 @@
 set -eu
 cd "$(dirname "$0")/.."
 data="${1:-data/gen-default}"
-bin=target/release/mlcp-audit
+bin="${CARGO_TARGET_DIR:-target}/release/mlcp-audit"
 cargo build --release --quiet
 rm -rf "$data"
 "$bin" generate --seed 0 --scenarios 60 --out "$data"
