@@ -79,6 +79,15 @@ fn manifest_lines(moto: &Moto, bucket: &str, key: &str) -> Vec<serde_json::Value
         .collect()
 }
 
+/// The one-line objects a sharded scan into object storage writes under
+/// `<out>/journal/<part>/` before it folds them into `<out>/manifest/<part>.jsonl`.
+fn pending_lines(moto: &Moto, bucket: &str, out: &str, part: &str) -> Vec<serde_json::Value> {
+    moto.list(bucket, &format!("{out}/journal/{part}/"))
+        .iter()
+        .flat_map(|k| manifest_lines(moto, bucket, k))
+        .collect()
+}
+
 #[test]
 #[ignore = "needs moto's S3 server: .ci/run installs it and runs these with --ignored"]
 fn a_prefix_scan_equals_the_scan_of_the_same_files_on_disk() {
@@ -207,8 +216,14 @@ fn a_killed_scan_rerun_ends_as_an_uninterrupted_one_with_no_log_twice() {
         .spawn()
         .unwrap();
     let key = "killed/manifest/part-0000-of-0001.jsonl";
+    let part = "part-0000-of-0001";
+    // Each input done is one PUT of a one-line object (not the manifest written whole again).
+    let done = || {
+        manifest_lines(&moto, "fleet", key).len()
+            + pending_lines(&moto, "fleet", "killed", part).len()
+    };
     let until = Instant::now() + Duration::from_secs(300);
-    while manifest_lines(&moto, "fleet", key).len() < 3 {
+    while done() < 3 {
         assert!(
             child.try_wait().unwrap().is_none(),
             "the scan ended before it could be killed"
@@ -222,7 +237,11 @@ fn a_killed_scan_rerun_ends_as_an_uninterrupted_one_with_no_log_twice() {
     );
     child.kill().unwrap();
     child.wait().unwrap();
-    let done_before = manifest_lines(&moto, "fleet", key).len();
+    let done_before = done();
+    assert!(
+        !pending_lines(&moto, "fleet", "killed", part).is_empty(),
+        "a killed scan's newest lines are pending objects"
+    );
     assert!(
         done_before >= 3 && done_before < n_logs,
         "{done_before} of {n_logs}"
@@ -238,6 +257,10 @@ fn a_killed_scan_rerun_ends_as_an_uninterrupted_one_with_no_log_twice() {
         "{said}"
     );
     let lines = manifest_lines(&moto, "fleet", key);
+    assert!(
+        pending_lines(&moto, "fleet", "killed", part).is_empty(),
+        "the finished rerun folded every pending line into the manifest and deleted it"
+    );
     let mut locs: Vec<&str> = lines
         .iter()
         .map(|l| l["location"].as_str().unwrap())

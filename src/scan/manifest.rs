@@ -3,6 +3,12 @@
 //! flushed (and synced) only after that input's results are durable, so a killed scan loses at
 //! most the inputs in flight. A rerun skips the inputs whose latest line is `ok` with the same
 //! content, model and settings.
+//!
+//! Objects cannot be appended to. In object storage each line is first its own small object,
+//! `journal/part-IIII-of-NNNN/SEQ-NONCE.json` (one PUT per input, whatever the shard's size),
+//! and the manifest object is written whole only when the shard ends and when a rerun opens it:
+//! then the pending lines are folded in, in order, and their objects deleted. So while a shard
+//! runs (or after it was killed) its newest lines are under `journal/`, not yet in the manifest.
 
 use crate::storage::out::OutDir;
 use crate::storage::StorageError;
@@ -80,25 +86,68 @@ pub struct Journal {
     rel: String,
     /// Local: the file, opened for appending.
     file: Option<std::fs::File>,
-    /// Objects cannot be appended to: the whole manifest is written again after each line.
+    /// Every line, for writing the manifest whole (objects).
     lines: Vec<String>,
+    /// Objects: the folder of the pending one-line objects, the pending ones (this process's
+    /// and those found on opening), the next sequence number and this process's nonce.
+    pending_dir: String,
+    pending: Vec<String>,
+    seq: u64,
+    nonce: String,
 }
 
 impl Journal {
-    /// Opens `rel` under `out` (reading what is there), creating it when absent.
+    /// Opens `rel` under `out` (`manifest/<part>.jsonl`; reading what is there, with any pending
+    /// lines of an earlier run folded in), creating it when absent.
     pub fn open(out: &OutDir, rel: &str) -> Result<(Journal, Vec<Entry>), StorageError> {
         let shown = out.shown(rel);
         let text = out
             .get(rel)?
             .map(|b| String::from_utf8_lossy(&b).into_owned())
             .unwrap_or_default();
-        let entries = parse(&text, &shown)?;
+        let mut entries = parse(&text, &shown)?;
+        let part = rel
+            .trim_start_matches("manifest/")
+            .trim_end_matches(".jsonl");
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
         let mut j = Journal {
             out: out.clone(),
             rel: rel.to_string(),
             file: None,
             lines: Vec::new(),
+            pending_dir: format!("journal/{part}"),
+            pending: Vec::new(),
+            seq: 0,
+            nonce: format!("{:x}-{nanos:x}", std::process::id()),
         };
+        if matches!(out, OutDir::Remote(_)) {
+            // Sequence numbers first, so names sort in the order the lines were written. A line
+            // already in the manifest (a run killed between writing it whole and deleting the
+            // pending objects) is not taken twice.
+            let mut names = out.list(&j.pending_dir)?;
+            names.sort();
+            let known: std::collections::HashSet<String> =
+                text.lines().map(str::to_string).collect();
+            for name in names {
+                let body = out.get(&name)?.unwrap_or_default();
+                let body = String::from_utf8_lossy(&body);
+                let fresh: String = body
+                    .lines()
+                    .filter(|l| !known.contains(*l))
+                    .map(|l| format!("{l}\n"))
+                    .collect();
+                entries.extend(parse(&fresh, &out.shown(&name))?);
+                let seq = name
+                    .rsplit('/')
+                    .next()
+                    .and_then(|n| n.split('-').next())
+                    .and_then(|n| n.parse::<u64>().ok());
+                j.seq = j.seq.max(seq.map_or(0, |s| s + 1));
+                j.pending.push(name);
+            }
+        }
         // Rewritten from what parsed, so a cut-off last line does not run into the next one.
         j.rewrite(&entries)?;
         Ok((j, entries))
@@ -117,8 +166,8 @@ impl Journal {
         Ok(())
     }
 
-    /// Appends one line and makes it durable (local: written and synced; objects: the manifest
-    /// is written whole).
+    /// Appends one line and makes it durable (local: written and synced; objects: one PUT of a
+    /// one-line object under `journal/`).
     pub fn append(&mut self, e: &Entry) -> Result<(), StorageError> {
         let line = serde_json::to_string(e).map_err(|x| StorageError::new(&self.rel, x))?;
         match &mut self.file {
@@ -129,13 +178,18 @@ impl Journal {
                     .map_err(|x| StorageError::new(&shown, x))
             }
             None => {
+                let name = format!("{}/{:010}-{}.json", self.pending_dir, self.seq, self.nonce);
+                self.out.put(&name, format!("{line}\n").as_bytes())?;
+                self.seq += 1;
+                self.pending.push(name);
                 self.lines.push(line);
-                self.flush_whole()
+                Ok(())
             }
         }
     }
 
-    /// Replaces the manifest with `entries` (written whole, atomically).
+    /// Replaces the manifest with `entries` (written whole, atomically), then deletes the
+    /// pending one-line objects it now holds.
     pub fn rewrite(&mut self, entries: &[Entry]) -> Result<(), StorageError> {
         self.lines = entries
             .iter()
@@ -144,6 +198,9 @@ impl Journal {
             .map_err(|x| StorageError::new(&self.rel, x))?;
         self.file = None;
         self.flush_whole()?;
+        for name in std::mem::take(&mut self.pending) {
+            self.out.delete(&name)?;
+        }
         self.open_local()
     }
 

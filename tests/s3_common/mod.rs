@@ -130,6 +130,27 @@ impl Moto {
         (st == 200).then_some(body)
     }
 
+    /// The keys under `prefix` (ListObjectsV2, first 1,000), sorted.
+    pub fn list(&self, bucket: &str, prefix: &str) -> Vec<String> {
+        let (st, body) = self
+            .request(
+                "GET",
+                &format!("/{bucket}?list-type=2&prefix={prefix}"),
+                &[],
+            )
+            .unwrap();
+        assert_eq!(st, 200, "{}", String::from_utf8_lossy(&body));
+        let xml = String::from_utf8_lossy(&body);
+        let mut keys: Vec<String> = xml
+            .split("<Key>")
+            .skip(1)
+            .filter_map(|k| k.split("</Key>").next())
+            .map(str::to_string)
+            .collect();
+        keys.sort();
+        keys
+    }
+
     /// Uploads every file under `dir` to `bucket/prefix/<relative path>`; returns the
     /// relative paths.
     pub fn put_dir(&self, bucket: &str, prefix: &str, dir: &Path) -> Vec<String> {
