@@ -133,6 +133,12 @@ fn bad_flags_are_named() {
     fails_with(&["--trees", "0"], "--trees");
     fails_with(&["--max-depth", "0"], "--max-depth");
     fails_with(&["--alert-fpr", "1.5"], "--alert-fpr");
+    // Checked before the fit for the sequence families too, not after minutes of training.
+    fails_with(
+        &["--family", "dtw-svm", "--alert-fpr", "1.5"],
+        "--alert-fpr",
+    );
+    fails_with(&["--family", "dtw-svm", "--alert-fpr", "0"], "--alert-fpr");
     fails_with(&["--alert-fpr", "0.001"], "calibration negative");
     fails_with(&["--window", "2.1"], "whole number of steps");
     fails_with(&["--lead", "60"], "no path has a window");

@@ -257,14 +257,8 @@ pub fn window_features(
     t_end: f64,
     out: &mut [f64],
 ) -> Result<(), WindowError> {
+    check_len(spec, out)?;
     let n_steps = spec.n_steps();
-    let per = STEP_FEATURES.len();
-    if out.len() != n_steps * per {
-        return Err(WindowError::BufferLength {
-            expected: n_steps * per,
-            found: out.len(),
-        });
-    }
     if !t_end.is_finite() {
         return Err(WindowError::NonFiniteTime(t_end));
     }
@@ -281,12 +275,37 @@ pub fn window_features(
     };
     let seg = road.seg_at_time(step_t(n_steps - 1));
     let mut hints = (seg, seg);
-    let mut anchor_d = 0.0;
-    for (k, chunk) in out.chunks_exact_mut(per).enumerate() {
+    assemble(out, |k| {
         let t = step_t(n_steps - 1 - k);
         let step = PairStep::at(spec, road, traffic, ego, other, t, hints)?;
         hints = step.segs;
-        if k == 0 {
+        Ok(step)
+    })
+}
+
+/// `out` holds exactly one window of `spec`.
+fn check_len(spec: &FeatureSpec, out: &[f64]) -> Result<(), WindowError> {
+    let expected = spec.n_steps() * STEP_FEATURES.len();
+    if out.len() != expected {
+        return Err(WindowError::BufferLength {
+            expected,
+            found: out.len(),
+        });
+    }
+    Ok(())
+}
+
+/// Writes the window's steps into `out`, `step_at(j)` being its j-th (0 = the first), each with
+/// `lane_offset` relative to the ego's d at the first step: the one assembly [`window_features`]
+/// and [`StepCache::window`] share.
+fn assemble(
+    out: &mut [f64],
+    mut step_at: impl FnMut(usize) -> Result<PairStep, WindowError>,
+) -> Result<(), WindowError> {
+    let mut anchor_d = 0.0;
+    for (j, chunk) in out.chunks_exact_mut(STEP_FEATURES.len()).enumerate() {
+        let step = step_at(j)?;
+        if j == 0 {
             anchor_d = step.ego_d;
         }
         step.write(anchor_d, chunk);
@@ -422,47 +441,36 @@ impl StepCache {
         k_end: i64,
         out: &mut [f64],
     ) -> Result<(), WindowError> {
+        check_len(spec, out)?;
         let n_steps = spec.n_steps();
-        let per = STEP_FEATURES.len();
-        if out.len() != n_steps * per {
-            return Err(WindowError::BufferLength {
-                expected: n_steps * per,
-                found: out.len(),
-            });
-        }
         if self.slots.len() != n_steps {
             self.slots = vec![None; n_steps];
         }
         let slot = |m: i64| m.rem_euclid(n_steps as i64) as usize;
         let m0 = k_end - (n_steps as i64 - 1);
-        let mut anchor_d = 0.0;
-        for (j, chunk) in out.chunks_exact_mut(per).enumerate() {
+        let slots = &mut self.slots;
+        assemble(out, |j| {
             let m = m0 + j as i64;
-            let step = match self.slots[slot(m)] {
-                Some((tag, step)) if tag == m => step,
+            if let Some((tag, step)) = slots[slot(m)] {
+                if tag == m {
+                    return Ok(step);
+                }
+            }
+            let t = m as f64 * spec.step_s;
+            if !t.is_finite() {
+                return Err(WindowError::NonFiniteTime(t));
+            }
+            let hints = match slots[slot(m - 1)] {
+                Some((tag, prev)) if tag == m - 1 => prev.segs,
                 _ => {
-                    let t = m as f64 * spec.step_s;
-                    if !t.is_finite() {
-                        return Err(WindowError::NonFiniteTime(t));
-                    }
-                    let hints = match self.slots[slot(m - 1)] {
-                        Some((tag, prev)) if tag == m - 1 => prev.segs,
-                        _ => {
-                            let seg = road.seg_at_time(t);
-                            (seg, seg)
-                        }
-                    };
-                    let step = PairStep::at(spec, road, traffic, ego, other, t, hints)?;
-                    self.slots[slot(m)] = Some((m, step));
-                    step
+                    let seg = road.seg_at_time(t);
+                    (seg, seg)
                 }
             };
-            if j == 0 {
-                anchor_d = step.ego_d;
-            }
-            step.write(anchor_d, chunk);
-        }
-        Ok(())
+            let step = PairStep::at(spec, road, traffic, ego, other, t, hints)?;
+            slots[slot(m)] = Some((m, step));
+            Ok(step)
+        })
     }
 }
 

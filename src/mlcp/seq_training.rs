@@ -4,15 +4,11 @@
 //! train part ([`validation_mask`]), never on the calibration part (whose negatives set the
 //! threshold) or the test part.
 
-use super::card::{CardMetrics, ModelCard};
 use super::data::{PathMeta, WindowSet};
 use super::dtw_svm::{DtwSvm, DtwSvmParams};
 use super::split::{grouped_split, Part};
-use super::training::{
-    calibrated_threshold, data_summary, split_summary, task, threshold_info, train_model,
-    TrainConfig,
-};
-use super::{Detector, Metrics, Mlcp, ModelError};
+use super::training::{calibrate_and_card, check_alert_fpr, train_model, Fitted, TrainConfig};
+use super::{Detector, Mlcp, ModelError};
 use std::time::Instant;
 
 /// Which detector `train` fits.
@@ -54,6 +50,7 @@ pub fn train_family(
     set: &WindowSet,
     parts: &[Part],
 ) -> Result<Mlcp, ModelError> {
+    check_alert_fpr(cfg.alert_fpr)?;
     let train = set.subset(|i| parts[i] == Part::Train);
     let step_dim = cfg.spec.step_features.len();
     let t0 = Instant::now();
@@ -84,30 +81,19 @@ pub fn train_family(
         .filter(|(_, &y)| y == 0)
         .map(|(s, _)| s)
         .collect();
-    let threshold = calibrated_threshold(&neg, cfg.alert_fpr)?;
-    let ts = detector.score_rows(&test.x, cfg.spec.n_features());
-    let at = Metrics::from_scores(&ts, &test.y, threshold);
-    let card = ModelCard {
-        name: cfg.name.clone(),
-        tool_version: env!("CARGO_PKG_VERSION").into(),
-        task: task(&cfg.spec),
-        command: cfg.command.clone(),
-        spec: Some(cfg.spec.clone()),
+    let fitted = Fitted {
         family: Some(detector.family().into()),
         family_note: Some(detector.describe()),
         params: None,
-        data: data_summary(cfg, paths, set),
-        split: split_summary(paths, set, parts, cfg),
-        metrics: CardMetrics {
-            test_majority: Metrics::from_scores(&ts, &test.y, 0.5),
-            test_at_threshold: at.clone(),
-            train_time_s,
-            n_trees: 0,
-            n_nodes: 0,
-        },
-        threshold: threshold_info(threshold, cfg.alert_fpr, "score", &neg, &at),
+        train_time_s,
+        n_trees: 0,
+        n_nodes: 0,
+        score_name: "score",
         top_features: Vec::new(),
+        calib_negatives: neg,
+        test_scores: detector.score_rows(&test.x, cfg.spec.n_features()),
     };
+    let (threshold, card) = calibrate_and_card(cfg, paths, set, parts, &test.y, fitted)?;
     Mlcp::with_detector(cfg.spec.clone(), detector, threshold, card)
 }
 

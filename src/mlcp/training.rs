@@ -56,12 +56,7 @@ pub fn train_model(
     set: &WindowSet,
     parts: &[Part],
 ) -> Result<Mlcp, ModelError> {
-    if !(cfg.alert_fpr > 0.0 && cfg.alert_fpr < 1.0) {
-        return Err(ModelError::Params {
-            flag: "--alert-fpr",
-            what: format!("must be in (0, 1), got {}", cfg.alert_fpr),
-        });
-    }
+    check_alert_fpr(cfg.alert_fpr)?;
     let train = set.subset(|i| parts[i] == Part::Train);
     let calib = set.subset(|i| parts[i] == Part::Calibration);
     let test = set.subset(|i| parts[i] == Part::Test);
@@ -70,32 +65,91 @@ pub fn train_model(
         .filter(|&i| calib.y[i] == 0)
         .map(|i| forest.score(calib.row(i)))
         .collect();
-    let threshold = calibrated_threshold(&neg, cfg.alert_fpr)?;
-    let test_scores = forest.score_rows(&test.x);
-    let majority = Metrics::from_scores(&test_scores, &test.y, 0.5);
-    let at_threshold = Metrics::from_scores(&test_scores, &test.y, threshold);
+    let fitted = Fitted {
+        family: None,
+        family_note: None,
+        params: Some(cfg.params.clone()),
+        train_time_s,
+        n_trees: forest.n_trees(),
+        n_nodes: forest.n_nodes(),
+        score_name: "vote share",
+        top_features: top_features(&cfg.spec, &forest),
+        calib_negatives: neg,
+        test_scores: forest.score_rows(&test.x),
+    };
+    let (threshold, card) = calibrate_and_card(cfg, paths, set, parts, &test.y, fitted)?;
+    Mlcp::new(cfg.spec.clone(), forest, threshold, card)
+}
+
+/// `--alert-fpr` is a rate in (0, 1).
+pub(crate) fn check_alert_fpr(alert_fpr: f64) -> Result<(), ModelError> {
+    if alert_fpr > 0.0 && alert_fpr < 1.0 {
+        return Ok(());
+    }
+    Err(ModelError::Params {
+        flag: "--alert-fpr",
+        what: format!("must be in (0, 1), got {alert_fpr}"),
+    })
+}
+
+/// A fitted detector as its card and threshold need it: what it is, and its scores on the
+/// calibration negatives and on the test part.
+pub(crate) struct Fitted {
+    pub family: Option<String>,
+    pub family_note: Option<String>,
+    pub params: Option<ForestParams>,
+    pub train_time_s: f64,
+    pub n_trees: usize,
+    pub n_nodes: usize,
+    /// What the detector's score is, for the card ("vote share", "score").
+    pub score_name: &'static str,
+    pub top_features: Vec<FeatureUse>,
+    pub calib_negatives: Vec<f64>,
+    pub test_scores: Vec<f64>,
+}
+
+/// The steps every family's training shares after the fit: the conformal threshold on the
+/// calibration negatives, the test metrics (labels `test_y`) at 0.5 and at the threshold, and
+/// the model card.
+pub(crate) fn calibrate_and_card(
+    cfg: &TrainConfig,
+    paths: &[PathMeta],
+    set: &WindowSet,
+    parts: &[Part],
+    test_y: &[u8],
+    fitted: Fitted,
+) -> Result<(f64, ModelCard), ModelError> {
+    let neg = &fitted.calib_negatives;
+    let threshold = calibrated_threshold(neg, cfg.alert_fpr)?;
+    let at_threshold = Metrics::from_scores(&fitted.test_scores, test_y, threshold);
     let card = ModelCard {
         name: cfg.name.clone(),
         tool_version: env!("CARGO_PKG_VERSION").into(),
         task: task(&cfg.spec),
         command: cfg.command.clone(),
         spec: Some(cfg.spec.clone()),
-        family: None,
-        family_note: None,
-        params: Some(cfg.params.clone()),
+        family: fitted.family,
+        family_note: fitted.family_note,
+        params: fitted.params,
         data: data_summary(cfg, paths, set),
         split: split_summary(paths, set, parts, cfg),
         metrics: CardMetrics {
-            test_majority: majority,
+            test_majority: Metrics::from_scores(&fitted.test_scores, test_y, 0.5),
             test_at_threshold: at_threshold.clone(),
-            train_time_s,
-            n_trees: forest.n_trees(),
-            n_nodes: forest.n_nodes(),
+            train_time_s: fitted.train_time_s,
+            n_trees: fitted.n_trees,
+            n_nodes: fitted.n_nodes,
         },
-        threshold: threshold_info(threshold, cfg.alert_fpr, "vote share", &neg, &at_threshold),
-        top_features: top_features(&cfg.spec, &forest),
+        threshold: threshold_info(
+            threshold,
+            cfg.alert_fpr,
+            fitted.score_name,
+            neg,
+            &at_threshold,
+        ),
+        top_features: fitted.top_features,
     };
-    Mlcp::new(cfg.spec.clone(), forest, threshold, card)
+    Ok((threshold, card))
 }
 
 /// The split-conformal threshold on the calibration negatives' scores `neg`.
