@@ -2,31 +2,43 @@
 //! with its own oriented-box check) through the real binary: `scan` reads every log in both
 //! formats, finds every truth collision at the truth's contact time (± 0.1 s) for the truth's
 //! pair and no collision elsewhere, and the CSV and MCAP copies of a log give the same events.
+//! The same holds for the extra validation corpus (`validation/sumo-extra/`, MCAP only).
 //! `eval --experiment transfer` runs on the validation part and writes its reports.
 
 mod common;
 
 use common::{csv_rows as rows, stderr, Workdir};
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
 type Row = HashMap<String, String>;
 
+/// The corpus of the tests but the extra one's.
+const MAIN: &str = "validation/sumo";
+
+fn corpus_at(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
+}
+
 fn corpus() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/sumo")
+    corpus_at(MAIN)
+}
+
+fn truth_of(name: &str) -> Vec<Row> {
+    rows(&std::fs::read_to_string(corpus_at(name).join("truth.csv")).unwrap())
 }
 
 fn truth() -> Vec<Row> {
-    rows(&std::fs::read_to_string(corpus().join("truth.csv")).unwrap())
+    truth_of(MAIN)
 }
 
-/// Scans the whole corpus once with the TTC rule (collision detection does not depend on the
+/// Scans a whole corpus once with the TTC rule (collision detection does not depend on the
 /// scorer); returns (logs.csv rows, events.csv rows).
-fn scan_corpus(w: &Workdir) -> (Vec<Row>, Vec<Row>) {
+fn scan_corpus_at(w: &Workdir, name: &str) -> (Vec<Row>, Vec<Row>) {
     let o = w.run(&[
         "-q",
         "scan",
-        corpus().to_str().unwrap(),
+        corpus_at(name).to_str().unwrap(),
         "--ttc",
         "2.5",
         "--out",
@@ -38,6 +50,10 @@ fn scan_corpus(w: &Workdir) -> (Vec<Row>, Vec<Row>) {
     (logs, events)
 }
 
+fn scan_corpus(w: &Workdir) -> (Vec<Row>, Vec<Row>) {
+    scan_corpus_at(w, MAIN)
+}
+
 fn of_log<'a>(events: &'a [Row], rel: &str) -> Vec<&'a Row> {
     events.iter().filter(|e| e["log"].ends_with(rel)).collect()
 }
@@ -46,21 +62,23 @@ fn num(r: &Row, k: &str) -> f64 {
     r[k].parse().unwrap_or_else(|_| panic!("{k} = {:?}", r[k]))
 }
 
-#[test]
-fn scan_reads_the_corpus_and_finds_collisions_at_the_truth_contact_time() {
-    let truth = truth();
-    assert!(truth.len() >= 60, "the corpus has {} logs", truth.len());
+/// Every file of corpus `name` reads, and every truth collision is found for its pair at its
+/// contact time (± 0.1 s), none elsewhere; returns the collisions checked.
+fn collisions_match_truth(name: &str) -> usize {
+    let truth = truth_of(name);
     let w = Workdir::new();
-    let (logs, events) = scan_corpus(&w);
+    let (logs, events) = scan_corpus_at(&w, name);
+    let files: BTreeSet<&String> = truth.iter().flat_map(|t| [&t["log"], &t["mcap"]]).collect();
     let logs_ok = logs.iter().filter(|l| l["status"] == "ok").count();
     assert_eq!(
         logs_ok,
-        2 * truth.len(),
+        files.len(),
         "every CSV and MCAP file reads: {logs:?}"
     );
     let mut checked = 0;
     for t in &truth {
-        for rel in [&t["log"], &t["mcap"]] {
+        let rels: BTreeSet<&String> = [&t["log"], &t["mcap"]].into_iter().collect();
+        for rel in rels {
             let coll: Vec<_> = of_log(&events, rel)
                 .into_iter()
                 .filter(|e| e["kind"] == "collision")
@@ -84,7 +102,31 @@ fn scan_reads_the_corpus_and_finds_collisions_at_the_truth_contact_time() {
             checked += 1;
         }
     }
+    checked
+}
+
+#[test]
+fn scan_reads_the_corpus_and_finds_collisions_at_the_truth_contact_time() {
+    assert!(truth().len() >= 60, "the corpus has {} logs", truth().len());
+    let checked = collisions_match_truth(MAIN);
     assert!(checked >= 100, "{checked} collisions checked");
+}
+
+#[test]
+fn the_extra_validation_corpus_reads_and_matches_its_truth() {
+    let name = "validation/sumo-extra";
+    let truth = truth_of(name);
+    assert!(
+        truth.len() >= 60,
+        "the extra corpus has {} logs",
+        truth.len()
+    );
+    assert!(
+        truth.iter().all(|t| t["split"] == "validation"),
+        "the extra corpus is for choosing only: every log in the validation split"
+    );
+    let checked = collisions_match_truth(name);
+    assert!(checked >= 50, "{checked} collisions checked");
 }
 
 #[test]

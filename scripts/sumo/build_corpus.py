@@ -150,16 +150,18 @@ def near_ego(tracks, reach_m=80.0):
     return {k: tr for k, tr in tracks.items() if k == "ego" or close(tr)}
 
 
-def save(out, name, split, kind, scn, tracks, truth):
+def save(out, name, split, kind, scn, tracks, truth, formats=("csv", "mcap")):
     named = {}
     for vname, tr in near_ego(tracks).items():
         tr["role"] = "ego" if vname == "ego" else "other"
         named[actor_id(vname)] = tr
-    rel_csv = f"{split}/csv/{name}.csv"
     rel_mcap = f"{split}/mcap/{name}.mcap"
+    # Without CSV copies the `log` column names the MCAP too (either --corpus-format reads it).
+    rel_csv = f"{split}/csv/{name}.csv" if "csv" in formats else rel_mcap
     for rel in (rel_csv, rel_mcap):
         os.makedirs(os.path.dirname(os.path.join(out, rel)), exist_ok=True)
-    writers.write_csv(os.path.join(out, rel_csv), named)
+    if "csv" in formats:
+        writers.write_csv(os.path.join(out, rel_csv), named)
     writers.write_mcap(os.path.join(out, rel_mcap), named, 0)
     meta = scn["meta"]
     adv = next((a for a in scn["actors"] if a.name == "adv"), None)
@@ -185,15 +187,15 @@ def save(out, name, split, kind, scn, tracks, truth):
     }
 
 
-def produce(label, count, make, seed0, out, kind, log):
+def produce(label, count, make, seed0, out, kind, log, only=None, formats=("csv", "mcap")):
     rows, seed, k = [], seed0, 0
     while k < count:
         seed += 1
         got = make(seed)
         if got is None:
             continue
-        split = "validation" if k % 4 == 3 else "reported"
-        rows.append(save(out, f"{label}_{k:02d}", split, kind, *got))
+        split = only or ("validation" if k % 4 == 3 else "reported")
+        rows.append(save(out, f"{label}_{k:02d}", split, kind, *got, formats=formats))
         log(f"{label}_{k:02d} seed {seed}: {kind} {rows[-1]['collision_t'] or rows[-1]['min_gap_m']}")
         k += 1
     return rows
@@ -204,7 +206,13 @@ def main():
     ap.add_argument("--out", default="validation/sumo")
     ap.add_argument("--seed", type=int, default=13)
     ap.add_argument("--scale", type=float, default=1.0, help="multiply every count (quick trials)")
+    ap.add_argument("--all-validation", action="store_true",
+                    help="every log in the validation split (an extra corpus for choosing only)")
+    ap.add_argument("--mcap-only", action="store_true",
+                    help="write no CSV copies (the `log` column names the MCAP)")
     a = ap.parse_args()
+    only = "validation" if a.all_validation else None
+    formats = ("mcap",) if a.mcap_only else ("csv", "mcap")
     for sub in ("validation", "reported"):
         shutil.rmtree(os.path.join(a.out, sub), ignore_errors=True)
     os.makedirs(a.out, exist_ok=True)
@@ -215,13 +223,15 @@ def main():
     for i, fam in enumerate(COLLISIONS):
         base = a.seed * 1_000_000 + i * 100_000
         rows += produce(f"{fam}_collision", n(COLLISIONS[fam]),
-                        lambda s, f=fam: collision_run(f, s, work), base, a.out, "collision", log)
+                        lambda s, f=fam: collision_run(f, s, work), base, a.out, "collision", log,
+                        only, formats)
         rows += produce(f"{fam}_near_miss", n(NEAR_MISSES[fam]),
-                        lambda s, f=fam: near_miss_run(f, s, work), base + 50_000, a.out, "near_miss", log)
+                        lambda s, f=fam: near_miss_run(f, s, work), base + 50_000, a.out, "near_miss", log,
+                        only, formats)
     rows += produce("close_pass_near_miss", n(CLOSE_PASSES), lambda s: close_pass_run(s, work),
-                    a.seed * 1_000_000 + 800_000, a.out, "near_miss", log)
+                    a.seed * 1_000_000 + 800_000, a.out, "near_miss", log, only, formats)
     rows += produce("ordinary", n(ORDINARY), lambda s: ordinary_run(s, work),
-                    a.seed * 1_000_000 + 900_000, a.out, "ordinary", log)
+                    a.seed * 1_000_000 + 900_000, a.out, "ordinary", log, only, formats)
     with open(os.path.join(a.out, "truth.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, FIELDS, extrasaction="ignore", lineterminator="\n")
         w.writeheader()
