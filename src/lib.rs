@@ -28,6 +28,7 @@ pub mod frame;
 pub mod geom;
 pub mod ingest;
 pub mod mlcp;
+pub mod plot;
 pub mod query;
 pub mod report;
 pub mod road;

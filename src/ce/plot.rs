@@ -4,6 +4,7 @@
 use super::error::OutputError;
 use crate::frame::TrajectoryFrame;
 use crate::geom::Obb;
+use crate::plot::draw_legend;
 use crate::sim::Road;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -141,13 +142,7 @@ fn draw_pair<DB: DrawingBackend>(
                 .map_err(e)?;
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(e)?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, None).map_err(e)?;
     root.present().map_err(e)
 }
 
@@ -219,11 +214,6 @@ fn draw_gamma<DB: DrawingBackend>(
             .draw_series(pts.into_iter().map(|p| Circle::new(p, 2, color.filled())))
             .map_err(e)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
+    draw_legend(&mut chart, SeriesLabelPosition::MiddleRight, None).map_err(e)?;
     root.present().map_err(e)
 }

@@ -2,6 +2,7 @@
 //! (PNG and SVG via plotters).
 
 use super::experiments::{HeldOutTypes, LeadPoint, ModelRow, Table1};
+use crate::plot::draw_legend;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write;
@@ -182,14 +183,12 @@ fn draw<DB: DrawingBackend>(
             .draw_series(pts.into_iter().map(|p| Circle::new(p, 5, color.filled())))
             .map_err(e)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::MiddleRight)
-        .draw()
-        .map_err(e)?;
+    draw_legend(
+        &mut chart,
+        SeriesLabelPosition::MiddleRight,
+        Some(("sans-serif", 16)),
+    )
+    .map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! ≥ 1 s against near misses alerted over thresholds (PNG and SVG via plotters).
 
 use super::transfer::{CurvePoint, CurveScorer, ScorerResult, Transfer};
+use crate::plot::draw_legend;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write;
@@ -215,14 +216,12 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, t: &Transfer) -> Resul
                 .map_err(e)?;
         }
     }
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(e)?;
+    draw_legend(
+        &mut chart,
+        SeriesLabelPosition::LowerRight,
+        Some(("sans-serif", 16)),
+    )
+    .map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
 }

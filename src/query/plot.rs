@@ -6,6 +6,7 @@
 
 use super::report::QueryReport;
 use super::timeline::TTC_HORIZON_S;
+use crate::plot::draw_legend;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -168,13 +169,7 @@ fn score_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, rep: &QueryRep
             .label(format!("{what} {t:.2} s"))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, None).map_err(e)
 }
 
 fn series_panel<DB: DrawingBackend>(
@@ -370,11 +365,5 @@ fn birds_eye<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, rep: &QueryRepor
                 PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.6).stroke_width(2))
             });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, None).map_err(e)
 }

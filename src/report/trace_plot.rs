@@ -15,6 +15,7 @@ use super::plots::{err, Chart, DrawResult, ALERT, COLLISION, EGO, FONT, GRID, OT
 use super::severity::WorstEvent;
 use super::traces::{RoadTrace, Trace};
 use crate::geom::Obb;
+use crate::plot::draw_legend;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -195,14 +196,7 @@ impl EventPlot<'_> {
                 chart.draw_series([solid]).map_err(err)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 14))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(err)
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, Some((FONT, 14))).map_err(err)
     }
 
     fn scores<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult {
