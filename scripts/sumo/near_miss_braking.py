@@ -6,7 +6,7 @@ the moment the ego starts braking, a near miss and the collision with a slightly
 are the same run. A detector that alerts a collision >= LEAD s before contact sees, at that
 moment of the near-miss run (about LEAD s before its closest approach), only what comes before
 the braking when the braking starts later than that. This script measures, per near miss, the
-closest approach t_m (axis-aligned boxes on the straight road, ego vs the adversary, actor 1),
+closest approach t_m (the corpus's own oriented-box gap, `boxes.py`, ego vs the adversary, actor 1),
 the ego's braking onset t_b (first sample in the 6 s before t_m whose deceleration from the
 10 Hz speed differences exceeds 2 m/s^2) and t_m - t_b. Standard library only; reads the
 canonical CSV copies.
@@ -17,7 +17,12 @@ canonical CSV copies.
 import argparse
 import csv
 import os
+import sys
 from collections import defaultdict
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import boxes  # noqa: E402
 
 
 def tracks(path):
@@ -29,9 +34,8 @@ def tracks(path):
 
 
 def box_gap(e, o):
-    dx = abs(float(o["x"]) - float(e["x"])) - 0.5 * (float(o["length"]) + float(e["length"]))
-    dy = abs(float(o["y"]) - float(e["y"])) - 0.5 * (float(o["width"]) + float(e["width"]))
-    return max(dx, dy)
+    box = lambda r: boxes.corners(*(float(r[k]) for k in ("x", "y", "yaw", "length", "width")))  # noqa: E731
+    return boxes.gap(box(e), box(o))
 
 
 def analyse(corpus, row, brake=2.0):
@@ -40,7 +44,8 @@ def analyse(corpus, row, brake=2.0):
     common = sorted(set(ego) & set(adv))
     if not common:
         return None
-    t_m = min(common, key=lambda t: box_gap(ego[t], adv[t]))
+    gaps = {t: box_gap(ego[t], adv[t]) for t in common}
+    t_m = min(common, key=gaps.get)
     ts = sorted(ego)
     t_b = None
     for a, b in zip(ts, ts[1:]):
@@ -50,7 +55,7 @@ def analyse(corpus, row, brake=2.0):
         if acc < -brake:
             t_b = b
             break
-    return t_m, t_b, box_gap(ego[t_m], adv[t_m])
+    return t_m, t_b, gaps[t_m]
 
 
 def main():
