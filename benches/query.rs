@@ -5,7 +5,7 @@
 //! `--collision 1` end to end from a Parquet file (read + query). The model is the bundled one
 //! when it exists, else a fixture forest. Run: `cargo bench --bench query`.
 
-#[path = "../tests/scan_common/mod.rs"]
+#[path = "../tests/it/scan_common.rs"]
 mod scan_common;
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -5,7 +5,7 @@
 //! (`models/default.mlcp` or `$MLCP_AUDIT_MODEL`), else a fixture forest trained on scripted
 //! windows. Run: `cargo bench --bench scan`.
 
-#[path = "../tests/scan_common/mod.rs"]
+#[path = "../tests/it/scan_common.rs"]
 mod scan_common;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};

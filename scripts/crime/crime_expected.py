@@ -1,7 +1,7 @@
 """CommonRoad-CriMe's time-to-collision, time headway and headway for a few ego/other/time-step
 triples of CriMe's own example scenarios, written to tests/data/external/commonroad/crime_expected.csv.
 
-Run once (CI does not need Python; the Rust test tests/commonroad_crime.rs reads the CSV):
+Run once (CI does not need Python; the Rust test tests/it/commonroad_crime.rs reads the CSV):
 
     python3 -m venv /work/venv-crime
     /work/venv-crime/bin/pip install -r scripts/crime/requirements.txt

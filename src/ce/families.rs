@@ -1,5 +1,6 @@
 //! The wide scripted training families appended by `generate --scenarios N` (issue 13):
-//! `round(behaviour.scale × N)` logs of every [`Family`], each on a road drawn from the curve
+//! `round(behaviour.scale × N)` logs of every [`Family`] (`lateral_safe`:
+//! `behaviour.lateral_safe_scale × N`), each on a road drawn from the curve
 //! settings, a share of them degraded by tracker noise and message loss, written as paths of
 //! type `scenario` (each its own batch) and listed with their family in `families.csv`.
 
@@ -20,11 +21,11 @@ use std::path::Path;
 /// `BASE + run_seed % 10_000 * 100_000 + family * 10_000 + i`.
 pub const FAMILY_SEED_BASE: u64 = 3_000_000_000;
 
-/// The family logs of one run, with path ids from `first_path_id` and batch ids from
+/// The family logs of one run (`generate --scenarios N`), with path ids from `first_path_id` and batch ids from
 /// `first_batch_id` (in order; seeds whose draws all failed are left out).
 pub fn family_paths(
     dir: &Path,
-    per_family: usize,
+    scenarios: usize,
     run_seed: u64,
     first_path_id: u64,
     first_batch_id: u64,
@@ -35,7 +36,7 @@ pub fn family_paths(
         .iter()
         .enumerate()
         .flat_map(|(f, &family)| {
-            (0..per_family.min(10_000)).map(move |i| {
+            (0..space.paths_of(family, scenarios).min(10_000)).map(move |i| {
                 let seed =
                     FAMILY_SEED_BASE + (run_seed % 10_000) * 100_000 + f as u64 * 10_000 + i as u64;
                 (family, seed)
@@ -102,10 +103,14 @@ mod tests {
     fn family_paths_are_labelled_by_family_and_listed() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::create_dir_all(dir.path().join("frames")).unwrap();
-        let space = BehaviourSpace::default();
-        let rows = family_paths(dir.path(), 2, 0, 10, 5, &space, &CurveConfig::default()).unwrap();
+        let mut space = BehaviourSpace {
+            scale: 2.0,
+            ..BehaviourSpace::default()
+        };
+        let rows = family_paths(dir.path(), 1, 0, 10, 5, &space, &CurveConfig::default()).unwrap();
         assert!(rows.len() >= 14, "{} of 16", rows.len());
         let listing = std::fs::read_to_string(dir.path().join("families.csv")).unwrap();
+        assert!(!listing.contains("lateral_safe"), "left out by default");
         assert_eq!(listing.lines().count(), rows.len() + 1);
         for (r, line) in rows.iter().zip(listing.lines().skip(1)) {
             assert!(dir.path().join(&r.file).exists());
@@ -115,5 +120,16 @@ mod tests {
             assert_eq!(r.label == 1, family.collides(), "{line}");
             assert!(r.ref_t >= MIN_REF_T);
         }
+        // `lateral_safe` has its own scale.
+        space.lateral_safe_scale = 3.0;
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir.path().join("frames")).unwrap();
+        let more = family_paths(dir.path(), 1, 0, 10, 5, &space, &CurveConfig::default()).unwrap();
+        let listing = std::fs::read_to_string(dir.path().join("families.csv")).unwrap();
+        assert_eq!(listing.matches(",lateral_safe,").count(), 3, "{listing}");
+        assert_eq!(more.len(), rows.len() + 3);
+        assert!(more
+            .iter()
+            .all(|r| r.label == 0 || !listing.contains(&format!("{},lateral_safe", r.path_id))));
     }
 }

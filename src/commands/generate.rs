@@ -11,6 +11,7 @@ use crate::ce::{
     WorldPlans,
 };
 use crate::frame::TrajectoryFrame;
+use crate::sim::families::Family;
 use crate::sim::{bend_frame, rollout, to_frame, Recorder, RolloutResult};
 use anyhow::Context as _;
 use rayon::prelude::*;
@@ -98,14 +99,20 @@ pub fn run(ctx: &Ctx, args: &GenerateArgs) -> anyhow::Result<Outcome> {
             &cfg.sim.road.curve,
         )?;
         gen.rows.extend(rows);
-        let per_family = (cfg.behaviour.scale * args.scenarios as f64).round() as usize;
+        let per_family = cfg.behaviour.paths_of(Family::CutIn, args.scenarios);
+        let lateral = cfg.behaviour.paths_of(Family::LateralSafe, args.scenarios);
         ctx.note(format!(
-            "adding {per_family} scripted logs of each wide family (behaviour space)"
+            "adding {per_family} scripted logs of each wide family (behaviour space){}",
+            if lateral > 0 {
+                format!(", {lateral} of lateral_safe")
+            } else {
+                String::new()
+            }
         ));
         let first_batch = gen.rows.iter().map(|r| r.batch_id + 1).max().unwrap_or(0);
         let rows = crate::ce::families::family_paths(
             dir,
-            per_family,
+            args.scenarios,
             cfg.seed,
             gen.rows.len() as u64,
             first_batch,

@@ -354,7 +354,7 @@ mod tests {
     #[test]
     fn no_validation_windows_is_an_error() {
         let set = ramps(20, 5);
-        let e = fit(&set, &vec![false; 20], 2, &small()).unwrap_err();
+        let e = fit(&set, &[false; 20], 2, &small()).unwrap_err();
         assert!(e.to_string().contains("validation"), "{e}");
     }
 }

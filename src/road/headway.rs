@@ -1,6 +1,6 @@
 //! Car-following measures along the road: the bumper-to-bumper headway, the time headway, and
 //! the constant-acceleration time-to-collision along the road (the definitions CommonRoad-CriMe
-//! uses; `tests/commonroad_crime.rs` compares them with CriMe's values).
+//! uses; `tests/it/commonroad_crime.rs` compares them with CriMe's values).
 
 use super::{RoadFrame, RoadPose};
 use crate::frame::ActorTrack;

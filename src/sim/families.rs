@@ -30,10 +30,11 @@ pub enum Family {
     NearMissRearEnd,
     ClosePass,
     Ordinary,
+    LateralSafe,
 }
 
 impl Family {
-    pub const ALL: [Family; 8] = [
+    pub const ALL: [Family; 9] = [
         Family::CutIn,
         Family::CutInBrake,
         Family::PushedCutIn,
@@ -42,6 +43,7 @@ impl Family {
         Family::NearMissRearEnd,
         Family::ClosePass,
         Family::Ordinary,
+        Family::LateralSafe,
     ];
 
     /// Snake-case name.
@@ -55,6 +57,7 @@ impl Family {
             Family::NearMissRearEnd => "near_miss_rear_end",
             Family::ClosePass => "close_pass",
             Family::Ordinary => "ordinary",
+            Family::LateralSafe => "lateral_safe",
         }
     }
 
@@ -91,6 +94,8 @@ struct Script {
     independent: ActorPlan,
     /// When the defining manoeuvre starts (a contact or closest approach must come after).
     start_t: f64,
+    /// The smallest ego–adversary gap, m, a negative of the ordinary kinds may come to.
+    min_clear: f64,
 }
 
 /// Simulates a seeded draw of `family` from `space`; None when no draw of the seed's stream
@@ -138,9 +143,12 @@ fn accept(family: Family, space: &BehaviourSpace, s: &Script, r: &RolloutResult)
                 && r.min_gap_t > s.start_t
                 && (0.1..1.0).contains(&r.min_gap_adversary)
         }
-        _ => r.collision.is_none() && r.off_road.is_none() && r.min_gap_adversary > 1.5,
+        _ => r.collision.is_none() && r.off_road.is_none() && r.min_gap_adversary > s.min_clear,
     }
 }
+
+/// The smallest gap, m, ordinary traffic comes to (a close pass's is below 1 m).
+const ORDINARY_CLEAR: f64 = 1.5;
 
 /// Lanes: the ego in lane 2 of 5; the adversary's adjacent lane and the one beyond it.
 fn lanes(rng: &mut StdRng) -> (usize, usize, usize) {
@@ -210,6 +218,7 @@ fn draw(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         Family::NearMissRearEnd => rear_end(space, rng, true),
         Family::ClosePass => close_pass(space, rng),
         Family::Ordinary => ordinary(space, rng),
+        Family::LateralSafe => lateral_safe(space, rng),
     }
 }
 
@@ -260,6 +269,7 @@ fn cut_in(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         adversary: adv,
         independent: ind,
         start_t: step_at(&cfg, t0) as f64 * cfg.decision_dt,
+        min_clear: ORDINARY_CLEAR,
     }
 }
 
@@ -310,6 +320,7 @@ fn rear_end(space: &BehaviourSpace, rng: &mut StdRng, near_miss: bool) -> Script
         adversary: adv,
         independent: ActorPlan::constant(k, 2 * adj, 0.0),
         start_t: tb,
+        min_clear: ORDINARY_CLEAR,
     }
 }
 
@@ -341,6 +352,7 @@ fn close_pass(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         adversary: ActorPlan::constant(k, 2 * adj, 0.0),
         independent: ActorPlan::constant(k, 2 * adj, 0.0),
         start_t: t_drift,
+        min_clear: ORDINARY_CLEAR,
     }
 }
 
@@ -404,6 +416,77 @@ fn ordinary(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         adversary: adv,
         independent: ActorPlan::constant(k, 2 * outer, 0.0),
         start_t: 0.0,
+        min_clear: ORDINARY_CLEAR,
+    }
+}
+
+/// Ordinary traffic with lateral motion at a safe distance, the SUMO-like situations the other
+/// negatives lack: the ego drifting sideways inside its lane towards a car beside it (to a side
+/// gap of 1–2 m, more than a close pass's), a car changing into the ego's lane well behind it,
+/// and the ego changing lanes while a car ahead in the target lane moves on out of it.
+fn lateral_safe(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
+    let ego_v = pick(rng, space.ego_speed);
+    let mut cfg = base_cfg(space, rng, ego_v);
+    let (ego_lane, adj, outer) = lanes(rng);
+    let k = cfg.decision_steps();
+    let t0 = pick(rng, space.start_t);
+    let toward = if adj > ego_lane { 1.0 } else { -1.0 };
+    let mut adv = ActorPlan::constant(k, 2 * adj, 0.0);
+    let mut adv0 = start(&cfg, adj, 0.0, ego_v);
+    let mut min_clear = ORDINARY_CLEAR;
+    match rng.gen_range(0..3) {
+        0 => {
+            // The ego drifts (0.3–1 m/s) towards a car beside it, to a side gap of 1–2 m.
+            let (we, wa) = (cfg.params(0).width, cfg.params(1).width);
+            let clearance = pick(rng, [1.0, 2.0]);
+            let y_adv = cfg.road.lane_y(adj);
+            let y = y_adv - toward * (0.5 * (we + wa) + clearance);
+            let dv = pick(rng, [-1.0, 1.0]);
+            adv0.x = pick(rng, [-6.0, 6.0]) - dv * t0;
+            adv0.v = (ego_v + dv).max(0.0);
+            cfg.actors[0].lat_speed = Some(pick(rng, [0.3, 1.0]));
+            cfg.actors[0].drift = Some((t0, y));
+            min_clear = 0.8 * clearance;
+        }
+        1 => {
+            // A car 12–40 m behind in the next lane changes into the ego's lane.
+            adv0.x = -pick(rng, [12.0, 40.0]);
+            adv0.v = (ego_v + pick(rng, [-2.0, 1.5])).max(0.0);
+            from(&cfg, &mut adv, t0, Some(2 * ego_lane), None);
+        }
+        _ => {
+            // The ego changes into the next lane while a car 15–45 m ahead in it moves on out
+            // of it, at about the same time.
+            adv0.x = pick(rng, [15.0, 45.0]);
+            adv0.v = ego_v + pick(rng, [-1.0, 3.0]);
+            cfg.ego_script.lane_change = Some((t0, adj));
+            from(
+                &cfg,
+                &mut adv,
+                t0 + pick(rng, [-1.0, 1.0]),
+                Some(2 * outer),
+                None,
+            );
+        }
+    }
+    // The third vehicle keeps to the far side of the ego, out of the way.
+    let far = if adj > ego_lane {
+        ego_lane - 1
+    } else {
+        ego_lane + 1
+    };
+    let scene = Scene {
+        ego: start(&cfg, ego_lane, 0.0, ego_v),
+        adversary: adv0,
+        independent: start(&cfg, far, pick(rng, [-40.0, 40.0]), ego_v),
+    };
+    Script {
+        cfg,
+        scene,
+        adversary: adv,
+        independent: ActorPlan::constant(k, 2 * far, 0.0),
+        start_t: t0,
+        min_clear,
     }
 }
 
@@ -447,5 +530,32 @@ mod tests {
             long += (adv.length[0] > 8.0) as usize;
         }
         assert!(fast >= 4 && long >= 2, "fast {fast}, long {long}");
+    }
+
+    #[test]
+    fn lateral_safe_covers_ego_drift_merges_behind_and_parallel_lane_changes() {
+        let space = BehaviourSpace::default();
+        let (mut drift, mut behind, mut parallel) = (0, 0, 0);
+        for seed in 0..24 {
+            let Some(log) = simulate_family(Family::LateralSafe, seed, &space) else {
+                continue;
+            };
+            let (c, g) = (log.collision_t, log.min_gap);
+            assert!(
+                c.is_none() && g > 0.8,
+                "{seed}: contact {c:?}, smallest gap {g}"
+            );
+            let (ego, adv) = (log.frame.track(0).unwrap(), log.frame.track(1).unwrap());
+            let n = ego.y.len() - 1;
+            let ego_dy = (ego.y[n] - ego.y[0]).abs();
+            let adv_dy = (adv.y[n] - adv.y[0]).abs();
+            drift += (ego_dy > 0.1 && ego_dy < 1.5 && adv_dy < 0.5) as usize;
+            behind += (adv.x[0] < ego.x[0] - 10.0 && adv_dy > 2.5 && ego_dy < 0.5) as usize;
+            parallel += (ego_dy > 2.5 && adv_dy > 2.5 && adv.x[0] > ego.x[0]) as usize;
+        }
+        assert!(
+            drift >= 3 && behind >= 3 && parallel >= 3,
+            "drift {drift}, behind {behind}, parallel {parallel}"
+        );
     }
 }

@@ -24,6 +24,10 @@ pub struct VehicleClass {
 pub struct BehaviourSpace {
     /// Scripted family paths per family, as a multiple of `generate --scenarios N`.
     pub scale: f64,
+    /// Paths of the `lateral_safe` family (ordinary traffic with lateral motion at a safe
+    /// distance), as a multiple of N; 0 (the recipe's value) leaves the family out: added to
+    /// the recipe it did not lower false alerts on the SUMO validation logs (README).
+    pub lateral_safe_scale: f64,
     /// Ego speed in free-flowing traffic, m/s.
     pub ego_speed: [f64; 2],
     /// Ego speed in congestion (stop-and-go following, slow rear-ends), m/s.
@@ -76,6 +80,7 @@ impl Default for BehaviourSpace {
     fn default() -> Self {
         BehaviourSpace {
             scale: 4.0,
+            lateral_safe_scale: 0.0,
             ego_speed: [5.0, 38.0],
             congestion_speed: [0.5, 12.0],
             congestion_share: 0.25,
@@ -144,6 +149,9 @@ impl BehaviourSpace {
                     .into(),
             );
         }
+        if !(self.scale >= 0.0 && self.lateral_safe_scale >= 0.0) {
+            return Some("behaviour.scale and lateral_safe_scale must be >= 0".into());
+        }
         if !(0.0..=1.0).contains(&self.noise_share) || !(0.0..=1.0).contains(&self.congestion_share)
         {
             return Some("behaviour.noise_share and congestion_share must be in 0..=1".into());
@@ -187,6 +195,15 @@ impl BehaviourSpace {
             lat_speed: Some(lat),
             drift: None,
         })
+    }
+
+    /// Scripted paths of `family` for `generate --scenarios N`.
+    pub fn paths_of(&self, family: super::families::Family, scenarios: usize) -> usize {
+        let scale = match family {
+            super::families::Family::LateralSafe => self.lateral_safe_scale,
+            _ => self.scale,
+        };
+        (scale * scenarios as f64).round() as usize
     }
 
     /// A recorded sample rate, Hz.

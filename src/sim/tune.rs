@@ -16,7 +16,7 @@ pub struct ActorTune {
     /// 1 m/s per metre of remaining offset).
     pub lat_speed: Option<f64>,
     /// From this time, s, the actor steers to this lateral position, m, whatever its plan says
-    /// (a slow drift towards the ego, for close passes).
+    /// (a slow drift towards the ego, for close passes; the ego's own drift inside its lane).
     pub drift: Option<(f64, f64)>,
 }
 

@@ -363,7 +363,7 @@ pub fn rollout(
                 find_leader(&st[0], &p[0], &cfg.ego, &others),
             )
         };
-        let ego_y = cfg.road.lane_y(cfg.ego_script.lane_at(t, ego_lane));
+        let ego_y = cfg.actors[0].target_y(t, cfg.road.lane_y(cfg.ego_script.lane_at(t, ego_lane)));
         let s_ego = cfg.steer(0, &st[0], &p[0], ego_y);
         // Adversary and independent adversary: their hybrid paths.
         let (cell_a, acc_a) = adversary.at(k);

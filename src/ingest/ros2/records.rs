@@ -1,7 +1,7 @@
 //! A generic walk over every record of an MCAP file, whatever its profile or encodings: the
 //! top-level records in file order and, in place of each chunk, the records it holds
 //! (decompressed and CRC-checked by [`Inflater`]). `inspect` describes a file with it, `cat`
-//! prints its messages, and the MCAP conformance suite checks it (`tests/mcap_conformance.rs`).
+//! prints its messages, and the MCAP conformance suite checks it (`tests/it/mcap_conformance.rs`).
 //!
 //! What is checked on the way: the magic at both ends, every record length against the file
 //! (and, inside a chunk, against the chunk), the data section's CRC at `DataEnd`, the summary

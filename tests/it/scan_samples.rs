@@ -1,0 +1,114 @@
+//! `mlcp-audit scan sample_logs/` (MCAP, highD, CSV): every collision in `truth.csv` is found at
+//! its contact time with the right party at fault, and nothing collides in the other logs.
+
+use crate::common;
+
+use common::{csv_rows as rows, stderr, Workdir};
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// `events.csv` of `scan sample_logs/ --ttc 2.5` (the rule needs no model, so retraining cannot
+/// move it), run once for the tests that read it.
+fn ttc_events_csv() -> &'static str {
+    static EVENTS: OnceLock<String> = OnceLock::new();
+    EVENTS.get_or_init(|| {
+        let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs");
+        let w = Workdir::new();
+        let o = w.run(&[
+            "-q",
+            "scan",
+            samples.to_str().unwrap(),
+            "--ttc",
+            "2.5",
+            "--out",
+            "out",
+        ]);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        std::fs::read_to_string(w.path("out/events.csv")).unwrap()
+    })
+}
+
+#[test]
+fn sample_log_collisions_and_fault_match_the_truth() {
+    let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs");
+    let events = rows(ttc_events_csv());
+    let truth = rows(&std::fs::read_to_string(samples.join("truth.csv")).unwrap());
+    assert!(truth.len() >= 12);
+    for t in &truth {
+        let log = &t["log"];
+        let found: Vec<&HashMap<String, String>> = events
+            .iter()
+            .filter(|e| e["kind"] == "collision" && e["log"].ends_with(log.as_str()))
+            .collect();
+        match t["collision_t"].parse::<f64>() {
+            Ok(tc) => {
+                assert_eq!(found.len(), 1, "{log}: {found:?}");
+                let c = found[0];
+                let got: f64 = c["collision_t"].parse().unwrap();
+                assert!((got - tc).abs() < 0.06, "{log}: contact {got} vs {tc}");
+                assert_eq!(c["at_fault"], t["at_fault"], "{log}");
+                assert_eq!(c["at_fault_id"], t["at_fault_id"], "{log}");
+            }
+            Err(_) => assert!(found.is_empty(), "{log}: {found:?}"),
+        }
+    }
+}
+
+/// The README's first command: the bundled default model on the bundled sample logs alerts every
+/// collision at least 1 s ahead (the ego's view) and raises no alert in the safe-traffic logs.
+/// Near-miss logs (gaps of 0.05–1.5 m) may alert — a warning before a 0.3 m miss is what the
+/// retrained model is for, and the TTC rule alerts half of them — so they are not asserted
+/// either way here (what each model does there is in the README).
+#[test]
+fn bundled_model_alerts_sample_collisions_ahead_and_is_quiet_on_safe_logs() {
+    let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs");
+    let w = Workdir::new();
+    let o = w.run(&["-q", "scan", samples.to_str().unwrap(), "--out", "out"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let events = rows(&std::fs::read_to_string(w.path("out/events.csv")).unwrap());
+    let truth = rows(&std::fs::read_to_string(samples.join("truth.csv")).unwrap());
+    for t in &truth {
+        let log = &t["log"];
+        let of_log = |kind: &str| -> Vec<&HashMap<String, String>> {
+            events
+                .iter()
+                .filter(|e| e["kind"] == kind && e["log"].ends_with(log.as_str()))
+                .collect()
+        };
+        if t["kind"] == "near_miss" {
+            continue;
+        }
+        if t["collision_t"].is_empty() {
+            assert!(
+                of_log("alert").is_empty(),
+                "{log}: false alert {:?}",
+                of_log("alert")
+            );
+        } else {
+            let c = of_log("collision");
+            assert_eq!(c.len(), 1, "{log}");
+            let lead: f64 = c[0]["lead_time_s"].parse().unwrap_or(f64::NAN);
+            assert!(lead >= 1.0, "{log}: collision alerted {lead} s ahead");
+        }
+    }
+}
+
+/// The sample logs' events with the TTC rule (no model, so retraining cannot move them), every
+/// column, pinned to `tests/data/sample_events_ttc.csv`: speed work on the scan (road-frame
+/// searches, conditioning, contact tests) must not change a single figure. Regenerate the file
+/// only for a deliberate change of the method, and say why in the commit.
+#[test]
+fn sample_log_events_with_the_ttc_rule_are_pinned() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let samples = root.join("sample_logs");
+    let got = ttc_events_csv();
+    let prefix = format!("{}/", samples.display());
+    let got: Vec<String> = got.lines().map(|l| l.replacen(&prefix, "", 1)).collect();
+    let want = std::fs::read_to_string(root.join("tests/data/sample_events_ttc.csv")).unwrap();
+    let want: Vec<&str> = want.lines().collect();
+    assert_eq!(got.len(), want.len(), "{got:#?}");
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g, w);
+    }
+}

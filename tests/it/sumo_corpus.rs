@@ -1,0 +1,223 @@
+//! The SUMO validation corpus (`validation/sumo/`, written by `scripts/sumo/build_corpus.py`
+//! with its own oriented-box check) through the real binary: `scan` reads every log in both
+//! formats, finds every truth collision at the truth's contact time (± 0.1 s) for the truth's
+//! pair and no collision elsewhere, and the CSV and MCAP copies of a log give the same events.
+//! The same holds for the extra validation corpus (`validation/sumo-extra/`, MCAP only).
+//! `eval --experiment transfer` runs on the validation part and writes its reports.
+
+use crate::common;
+
+use common::{csv_rows as rows, stderr, Workdir};
+use std::collections::{BTreeSet, HashMap};
+use std::path::{Path, PathBuf};
+
+type Row = HashMap<String, String>;
+
+/// The corpus of the tests but the extra one's.
+const MAIN: &str = "validation/sumo";
+
+fn corpus_at(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
+}
+
+fn corpus() -> PathBuf {
+    corpus_at(MAIN)
+}
+
+fn truth_of(name: &str) -> Vec<Row> {
+    rows(&std::fs::read_to_string(corpus_at(name).join("truth.csv")).unwrap())
+}
+
+fn truth() -> Vec<Row> {
+    truth_of(MAIN)
+}
+
+/// Scans a whole corpus once with the TTC rule (collision detection does not depend on the
+/// scorer); returns (logs.csv rows, events.csv rows).
+fn scan_corpus_at(w: &Workdir, name: &str) -> (Vec<Row>, Vec<Row>) {
+    let o = w.run(&[
+        "-q",
+        "scan",
+        corpus_at(name).to_str().unwrap(),
+        "--ttc",
+        "2.5",
+        "--out",
+        "out",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let logs = rows(&std::fs::read_to_string(w.path("out/logs.csv")).unwrap());
+    let events = rows(&std::fs::read_to_string(w.path("out/events.csv")).unwrap());
+    (logs, events)
+}
+
+fn scan_corpus(w: &Workdir) -> (Vec<Row>, Vec<Row>) {
+    scan_corpus_at(w, MAIN)
+}
+
+fn of_log<'a>(events: &'a [Row], rel: &str) -> Vec<&'a Row> {
+    events.iter().filter(|e| e["log"].ends_with(rel)).collect()
+}
+
+fn num(r: &Row, k: &str) -> f64 {
+    r[k].parse().unwrap_or_else(|_| panic!("{k} = {:?}", r[k]))
+}
+
+/// Every file of corpus `name` reads, and every truth collision is found for its pair at its
+/// contact time (± 0.1 s), none elsewhere; returns the collisions checked.
+fn collisions_match_truth(name: &str) -> usize {
+    let truth = truth_of(name);
+    let w = Workdir::new();
+    let (logs, events) = scan_corpus_at(&w, name);
+    let files: BTreeSet<&String> = truth.iter().flat_map(|t| [&t["log"], &t["mcap"]]).collect();
+    let logs_ok = logs.iter().filter(|l| l["status"] == "ok").count();
+    assert_eq!(
+        logs_ok,
+        files.len(),
+        "every CSV and MCAP file reads: {logs:?}"
+    );
+    let mut checked = 0;
+    for t in &truth {
+        let rels: BTreeSet<&String> = [&t["log"], &t["mcap"]].into_iter().collect();
+        for rel in rels {
+            let coll: Vec<_> = of_log(&events, rel)
+                .into_iter()
+                .filter(|e| e["kind"] == "collision")
+                .collect();
+            if t["kind"] != "collision" {
+                assert!(
+                    coll.is_empty(),
+                    "{rel}: no contact in truth, scan found {coll:?}"
+                );
+                continue;
+            }
+            let (a, b) = t["collision_ids"].split_once('-').unwrap();
+            let want = num(t, "collision_t");
+            let hit = coll.iter().find(|e| {
+                let pair = (e["ego_id"].as_str(), e["other_id"].as_str());
+                pair == (a, b) || pair == (b, a)
+            });
+            let hit = hit.unwrap_or_else(|| panic!("{rel}: no collision of {a}-{b}: {coll:?}"));
+            let got = num(hit, "collision_t");
+            assert!((got - want).abs() <= 0.1, "{rel}: scan {got}, truth {want}");
+            checked += 1;
+        }
+    }
+    checked
+}
+
+#[test]
+fn scan_reads_the_corpus_and_finds_collisions_at_the_truth_contact_time() {
+    assert!(truth().len() >= 60, "the corpus has {} logs", truth().len());
+    let checked = collisions_match_truth(MAIN);
+    assert!(checked >= 100, "{checked} collisions checked");
+}
+
+#[test]
+fn the_extra_validation_corpus_reads_and_matches_its_truth() {
+    let name = "validation/sumo-extra";
+    let truth = truth_of(name);
+    assert!(
+        truth.len() >= 60,
+        "the extra corpus has {} logs",
+        truth.len()
+    );
+    assert!(
+        truth.iter().all(|t| t["split"] == "validation"),
+        "the extra corpus is for choosing only: every log in the validation split"
+    );
+    let checked = collisions_match_truth(name);
+    assert!(checked >= 50, "{checked} collisions checked");
+}
+
+#[test]
+fn csv_and_mcap_copies_give_the_same_events() {
+    let truth = truth();
+    let w = Workdir::new();
+    let (_, events) = scan_corpus(&w);
+    for t in &truth {
+        let a = of_log(&events, &t["log"]);
+        let b = of_log(&events, &t["mcap"]);
+        assert_eq!(a.len(), b.len(), "{}: {a:?} vs {b:?}", t["log"]);
+        for (x, y) in a.iter().zip(&b) {
+            for k in ["kind", "ego_id", "other_id"] {
+                assert_eq!(x[k], y[k], "{}: {k}", t["log"]);
+            }
+            for k in ["start_t", "end_t", "collision_t", "lead_time_s"] {
+                match (x[k].parse::<f64>(), y[k].parse::<f64>()) {
+                    (Ok(p), Ok(q)) => assert!((p - q).abs() < 0.01, "{}: {k} {p} vs {q}", t["log"]),
+                    _ => assert_eq!(x[k], y[k], "{}: {k}", t["log"]),
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn eval_transfer_writes_its_reports_on_the_validation_part() {
+    let w = Workdir::new();
+    let o = w.run(&[
+        "-q",
+        "eval",
+        "--experiment",
+        "transfer",
+        "--corpus",
+        corpus().to_str().unwrap(),
+        "--part",
+        "validation",
+        "--out",
+        "ev",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(w.path("ev/transfer.md")).unwrap();
+    let n_val = truth()
+        .iter()
+        .filter(|t| t["split"] == "validation")
+        .count();
+    assert!(
+        md.contains(&format!("{n_val} logs of the `validation` part")),
+        "{md}"
+    );
+    for fam in [
+        "cut_in",
+        "cut_in_brake",
+        "pushed_cut_in",
+        "ego_rear_end",
+        "all",
+    ] {
+        assert!(md.contains(&format!("| {fam} |")), "{fam} missing: {md}");
+    }
+    let fams = rows(&std::fs::read_to_string(w.path("ev/transfer.csv")).unwrap());
+    let ttc_all = fams
+        .iter()
+        .find(|r| r["scorer"].starts_with("ttc") && r["family"] == "all")
+        .expect("TTC rule, all families");
+    let n_coll = truth()
+        .iter()
+        .filter(|t| t["split"] == "validation" && t["kind"] == "collision")
+        .count();
+    assert_eq!(ttc_all["collisions"], n_coll.to_string());
+    assert_eq!(
+        ttc_all["detected"],
+        n_coll.to_string(),
+        "every collision found"
+    );
+    let curve = rows(&std::fs::read_to_string(w.path("ev/transfer_curve.csv")).unwrap());
+    assert!(
+        curve.iter().any(|r| r["scorer"] == "mlcp") && curve.iter().any(|r| r["scorer"] == "ttc")
+    );
+    assert!(
+        std::fs::metadata(w.path("ev/transfer_curve.png"))
+            .unwrap()
+            .len()
+            > 1000
+    );
+    assert!(w.path("ev/transfer_curve.svg").exists());
+}
+
+#[test]
+fn eval_transfer_names_a_missing_corpus() {
+    let w = Workdir::new();
+    let o = w.run(&["eval", "--experiment", "transfer", "--corpus", "nowhere"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("nowhere/truth.csv"), "{}", stderr(&o));
+}
