@@ -26,7 +26,8 @@ pub struct BehaviourSpace {
     pub scale: f64,
     /// Paths of the `lateral_safe` family (ordinary traffic with lateral motion at a safe
     /// distance), as a multiple of N; 0 (the recipe's value) leaves the family out: added to
-    /// the recipe it did not lower false alerts on the SUMO validation logs (README).
+    /// the recipe it cost recall on the SUMO validation logs and, at equal thresholds, gave
+    /// more false alerts, not fewer (README).
     pub lateral_safe_scale: f64,
     /// Ego speed in free-flowing traffic, m/s.
     pub ego_speed: [f64; 2],
