@@ -5,6 +5,7 @@ use super::{Ctx, Outcome};
 use crate::features::FeatureSpec;
 use crate::mlcp::data::{build_windows, data_hash, read_paths};
 use crate::mlcp::seq_training::{train_family, Family};
+use crate::mlcp::split::Part;
 use crate::mlcp::training::{split_windows, TrainConfig, DEFAULT_FRACTIONS};
 use crate::mlcp::{Backend, ForestParams, Mlcp};
 use anyhow::Context;
@@ -62,6 +63,18 @@ pub struct TrainArgs {
     /// LSTM needs a build with `--features lstm`; every build loads all three).
     #[arg(long, value_enum, default_value = "forest")]
     pub family: Family,
+    /// LSTM only: hidden units [default: 32].
+    #[arg(long, value_name = "N")]
+    pub lstm_hidden: Option<usize>,
+    /// LSTM only: most training epochs; it stops earlier when the early-stopping loss has not
+    /// improved for 15 epochs [default: 150].
+    #[arg(long, value_name = "N")]
+    pub lstm_epochs: Option<usize>,
+    /// Leave late avoiders out of the train and calibration parts (not the test part): near
+    /// misses (closest approach under 1 m) whose ego first brakes only after the window ends,
+    /// so that up to then they are their own collision twins (README, "late avoiders").
+    #[arg(long)]
+    pub drop_late_avoiders: bool,
 }
 
 /// Hyperparameters a `--config` TOML file may set.
@@ -125,7 +138,34 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     if args.family != Family::Forest {
         c.push_str(&format!(" --family {}", args.family.as_str()));
     }
+    if let Some(h) = args.lstm_hidden {
+        c.push_str(&format!(" --lstm-hidden {h}"));
+    }
+    if let Some(e) = args.lstm_epochs {
+        c.push_str(&format!(" --lstm-epochs {e}"));
+    }
+    if args.drop_late_avoiders {
+        c.push_str(" --drop-late-avoiders");
+    }
     c
+}
+
+/// `--lstm-hidden` / `--lstm-epochs` go with `--family lstm` only, and are at least 1.
+fn check_lstm_flags(args: &TrainArgs) -> anyhow::Result<()> {
+    for (flag, v) in [
+        ("--lstm-hidden", args.lstm_hidden),
+        ("--lstm-epochs", args.lstm_epochs),
+    ] {
+        match v {
+            Some(_) if args.family != Family::Lstm => anyhow::bail!(
+                "{flag} is an LSTM setting: it needs --family lstm (not --family {})",
+                args.family.as_str()
+            ),
+            Some(0) => anyhow::bail!("{flag} must be at least 1"),
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// `NAME.card.md` / `NAME.card.json` beside the model.
@@ -157,6 +197,7 @@ pub fn write_model(model: &Mlcp, out: &Path) -> anyhow::Result<()> {
 
 pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
     let params = forest_params(args)?;
+    check_lstm_flags(args)?;
     let spec = FeatureSpec::new(args.lead, args.window, args.step);
     spec.validate().context("invalid --lead/--window/--step")?;
     let paths = read_paths(&args.data)?;
@@ -181,6 +222,25 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
     ));
     let hash = data_hash(&args.data, &paths)?;
     let parts = split_windows(&paths, set, DEFAULT_FRACTIONS, params.seed);
+    let kept;
+    let (set, parts) = if args.drop_late_avoiders {
+        let keep = |i: usize| !(set.is_late_avoider(i) && parts[i] != Part::Test);
+        let dropped = (0..set.len()).filter(|&i| !keep(i)).count();
+        let in_test = (0..set.len())
+            .filter(|&i| set.is_late_avoider(i) && parts[i] == Part::Test)
+            .count();
+        ctx.note(format!(
+            "{dropped} late-avoider windows left out of the train and calibration parts ({in_test} kept in the test part)"
+        ));
+        let p: Vec<Part> = (0..set.len())
+            .filter(|&i| keep(i))
+            .map(|i| parts[i])
+            .collect();
+        kept = set.subset(keep);
+        (&kept, p)
+    } else {
+        (set, parts)
+    };
     let name = args
         .out
         .file_stem()
@@ -195,6 +255,8 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
         command: reproduce_command(args, &params),
         data_dir: args.data.display().to_string(),
         data_hash: hash,
+        lstm_hidden: args.lstm_hidden,
+        lstm_epochs: args.lstm_epochs,
         recipe: crate::mlcp::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {
             crate::mlcp::recipe::Recipe {
                 rebuild: crate::mlcp::recipe::REBUILD_COMMAND.into(),

@@ -187,6 +187,9 @@ pub struct WindowSet {
     pub path_index: Vec<usize>,
     /// Paths whose window falls outside a track.
     pub skipped: usize,
+    /// Per row: a negative whose window cannot see how it ends ([`late_avoider`]); empty when
+    /// not computed.
+    pub late_avoider: Vec<bool>,
 }
 
 impl WindowSet {
@@ -213,9 +216,63 @@ impl WindowSet {
             s.x.extend_from_slice(self.row(i));
             s.y.push(self.y[i]);
             s.path_index.push(self.path_index[i]);
+            if let Some(&a) = self.late_avoider.get(i) {
+                s.late_avoider.push(a);
+            }
         }
         s
     }
+
+    /// True when row `i` is a [`late_avoider`].
+    pub fn is_late_avoider(&self, i: usize) -> bool {
+        self.late_avoider.get(i).copied().unwrap_or(false)
+    }
+}
+
+/// One path's window at one lead: its features and whether it is a [`late_avoider`].
+type Window = (Vec<f64>, bool);
+
+/// Braking along the ego's heading, m/s², that counts as its avoidance in [`late_avoider`].
+pub const AVOID_DECEL: f64 = 2.0;
+/// Closest approach, m, under which a negative path is a near miss in [`late_avoider`].
+pub const NEAR_MISS_GAP: f64 = 1.0;
+/// How far before the window's end [`late_avoider`] looks for earlier braking, s.
+const AVOID_LOOKBACK_S: f64 = 6.0;
+
+/// True for a near miss whose window ending at `t_end` cannot see how it ends: the boxes come
+/// within [`NEAR_MISS_GAP`] of each other at `ref_t` (a negative's closest approach), and the ego
+/// first brakes harder than [`AVOID_DECEL`] only after the window, in (`t_end`, `ref_t`]. Up to
+/// the window's end such a run is its own collision twin (README, "late avoiders").
+pub fn late_avoider(ego: &ActorTrack, other: &ActorTrack, t_end: f64, ref_t: f64) -> bool {
+    let near = match (ego.at(ref_t), other.at(ref_t)) {
+        (Some(e), Some(o)) => {
+            let b = |s: &crate::frame::Sample| {
+                crate::geom::Obb::new(s.x, s.y, s.yaw, s.length, s.width)
+            };
+            b(&e).gap(&b(&o)) < NEAR_MISS_GAP
+        }
+        _ => false,
+    };
+    if !near {
+        return false;
+    }
+    let mut braked_before = false;
+    let mut braked_after = false;
+    for i in 0..ego.len() {
+        let t = ego.t[i];
+        if t < t_end - AVOID_LOOKBACK_S || t > ref_t {
+            continue;
+        }
+        let along = ego.ax[i] * ego.yaw[i].cos() + ego.ay[i] * ego.yaw[i].sin();
+        if along < -AVOID_DECEL {
+            if t <= t_end {
+                braked_before = true;
+            } else {
+                braked_after = true;
+            }
+        }
+    }
+    braked_after && !braked_before
 }
 
 /// Builds the windows of every path for each lead time in `leads` (t_end = ref_t - X), reading
@@ -234,7 +291,7 @@ pub fn build_windows(
         frames.push(read_frame(&dir.join(&p.file))?);
         on_path();
     }
-    let per_path: Result<Vec<Vec<Option<Vec<f64>>>>, DataError> = paths
+    let per_path: Result<Vec<Vec<Option<Window>>>, DataError> = paths
         .par_iter()
         .zip(frames.par_iter())
         .map(|(p, frame)| {
@@ -273,7 +330,10 @@ pub fn build_windows(
                     holding(&other_segs, t_end, &other),
                 );
                 match window_features(spec, &road, &traffic, &e, &o, t_end, &mut out) {
-                    Ok(()) => rows.push(Some(out)),
+                    Ok(()) => rows.push(Some((
+                        out,
+                        p.label == 0 && late_avoider(&ego, &other, t_end, p.ref_t),
+                    ))),
                     Err(WindowError::OutsideTrack { .. }) => rows.push(None),
                     Err(e) => {
                         return Err(DataError::Frame {
@@ -298,10 +358,11 @@ pub fn build_windows(
     for (pi, rows) in per_path.into_iter().enumerate() {
         for (set, row) in sets.iter_mut().zip(rows) {
             match row {
-                Some(r) => {
+                Some((r, late)) => {
                     set.x.extend_from_slice(&r);
                     set.y.push(paths[pi].label);
                     set.path_index.push(pi);
+                    set.late_avoider.push(late);
                 }
                 None => set.skipped += 1,
             }
@@ -344,4 +405,95 @@ pub fn data_hash(dir: &Path, paths: &[PathMeta]) -> Result<String, DataError> {
         }
     }
     Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame::Role;
+
+    /// 10 Hz over 0–10 s: the ego at 20 m/s behind a car 4.6 m long, both 1.9 m wide; the
+    /// car's centre `gap` + 4.6 m ahead at 8 s; the ego decelerates at 4 m/s² from `brake_t`.
+    struct Pair {
+        t: Vec<f64>,
+        ego_x: Vec<f64>,
+        ego_ax: Vec<f64>,
+        car_x: Vec<f64>,
+        z: Vec<f64>,
+        len: Vec<f64>,
+        wid: Vec<f64>,
+    }
+
+    impl Pair {
+        fn new(gap: f64, brake_t: f64) -> Pair {
+            let t: Vec<f64> = (0..=100).map(|i| i as f64 * 0.1).collect();
+            let n = t.len();
+            let ego_x = t.iter().map(|&t| 20.0 * t).collect();
+            let ego_ax = t
+                .iter()
+                .map(|&t| if t >= brake_t { -4.0 } else { 0.0 })
+                .collect();
+            let car_x = t
+                .iter()
+                .map(|&t| 160.0 + 4.6 + gap + 20.0 * (t - 8.0))
+                .collect();
+            Pair {
+                t,
+                ego_x,
+                ego_ax,
+                car_x,
+                z: vec![0.0; n],
+                len: vec![4.6; n],
+                wid: vec![1.9; n],
+            }
+        }
+
+        fn track<'a>(&'a self, id: u64, role: Role, x: &'a [f64], ax: &'a [f64]) -> ActorTrack<'a> {
+            ActorTrack {
+                actor_id: id,
+                role,
+                class: Default::default(),
+                t: &self.t,
+                x,
+                y: &self.z,
+                yaw: &self.z,
+                vx: &self.z,
+                vy: &self.z,
+                ax,
+                ay: &self.z,
+                length: &self.len,
+                width: &self.wid,
+            }
+        }
+
+        fn tracks(&self) -> (ActorTrack<'_>, ActorTrack<'_>) {
+            (
+                self.track(0, Role::Ego, &self.ego_x, &self.ego_ax),
+                self.track(1, Role::Other, &self.car_x, &self.z),
+            )
+        }
+    }
+
+    #[test]
+    fn late_avoiders_brake_after_the_window_and_pass_close() {
+        // Closest approach at 8 s, window ending at 7 s (X = 1 s).
+        let late = Pair::new(0.5, 7.5);
+        let (e, o) = late.tracks();
+        assert!(late_avoider(&e, &o, 7.0, 8.0));
+        // Braking inside the window: the window sees the avoidance.
+        let early = Pair::new(0.5, 6.0);
+        let (e, o) = early.tracks();
+        assert!(!late_avoider(&e, &o, 7.0, 8.0));
+        // Not a near miss: 3 m apart at the closest approach.
+        let far = Pair::new(3.0, 7.5);
+        let (e, o) = far.tracks();
+        assert!(!late_avoider(&e, &o, 7.0, 8.0));
+        // Never brakes (the adversary's own miss): nothing unseen.
+        let none = Pair::new(0.5, 99.0);
+        let (e, o) = none.tracks();
+        assert!(!late_avoider(&e, &o, 7.0, 8.0));
+        // A longer lead (window ending at 5 s) hides the same braking at 6 s.
+        let (e, o) = early.tracks();
+        assert!(late_avoider(&e, &o, 5.0, 8.0));
+    }
 }

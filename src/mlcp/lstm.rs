@@ -274,6 +274,7 @@ mod tests {
             y,
             path_index: (0..n).collect(),
             skipped: 0,
+            late_avoider: Vec::new(),
         }
     }
 

@@ -104,9 +104,12 @@ fn lstm_detector(
     train: &WindowSet,
     step_dim: usize,
 ) -> Result<Detector, ModelError> {
+    let d = super::lstm_net::LstmParams::default();
     let p = super::lstm_net::LstmParams {
         seed: cfg.params.seed,
-        ..Default::default()
+        hidden: cfg.lstm_hidden.unwrap_or(d.hidden),
+        max_epochs: cfg.lstm_epochs.unwrap_or(d.max_epochs),
+        ..d
     };
     let val = validation_mask(paths, train, p.seed);
     Ok(Detector::Lstm(super::lstm::fit(train, &val, step_dim, &p)?))

@@ -23,6 +23,10 @@ pub struct TrainConfig {
     pub command: String,
     pub data_dir: String,
     pub data_hash: String,
+    /// The LSTM's hidden units and epoch cap (`train --lstm-hidden/--lstm-epochs`); `None`
+    /// keeps `LstmParams`' defaults. Only the LSTM reads them.
+    pub lstm_hidden: Option<usize>,
+    pub lstm_epochs: Option<usize>,
     /// The data's recipe, when it has wide families.
     pub recipe: Option<super::recipe::Recipe>,
 }

@@ -109,7 +109,7 @@ fn binary_holds_no_path_into_the_source_tree_for_data() {
     for dir in ["models", "configs", "sample_logs"] {
         let needle = format!("{}/{dir}", env!("CARGO_MANIFEST_DIR"));
         assert!(
-            !bytes.windows(needle.len()).any(|w| w == needle.as_bytes()),
+            memchr::memmem::find(&bytes, needle.as_bytes()).is_none(),
             "the binary names {needle}"
         );
     }

@@ -13,10 +13,11 @@ fn sample_logs() -> String {
     format!("{}/sample_logs", env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Trains a `family` model on a small synthetic data set in `w` and returns its path.
-fn train(w: &Workdir, family: &str) -> std::process::Output {
+/// Trains a `family` model on a small synthetic data set in `w` (with `extra` flags) and
+/// returns the run's output; the model is `w/m.mlcp`.
+fn train(w: &Workdir, family: &str, extra: &[&str]) -> std::process::Output {
     write_dataset(&w.path("data"), 70, 3, 11).expect("synthetic data");
-    w.run(&[
+    let mut args = vec![
         "-q",
         "train",
         "--data",
@@ -27,7 +28,9 @@ fn train(w: &Workdir, family: &str) -> std::process::Output {
         "0.05",
         "--family",
         family,
-    ])
+    ];
+    args.extend_from_slice(extra);
+    w.run(&args)
 }
 
 /// Scans the sample logs with `model` and checks that every truth collision is reported.
@@ -63,7 +66,7 @@ fn scan_finds_the_sample_collisions(w: &Workdir, model: &Path, family: &str) {
 #[test]
 fn dtw_svm_model_file_trains_and_scans_the_sample_logs() {
     let w = Workdir::new();
-    let o = train(&w, "dtw-svm");
+    let o = train(&w, "dtw-svm", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("dtw-svm"), "{}", stdout(&o));
     let m = Mlcp::load(w.path("m.mlcp")).expect("model loads");
@@ -78,10 +81,19 @@ fn dtw_svm_model_file_trains_and_scans_the_sample_logs() {
 #[test]
 fn lstm_model_file_trains_and_scans_the_sample_logs() {
     let w = Workdir::new();
-    let o = train(&w, "lstm");
+    // A small net (the defaults are 32 units, up to 150 epochs): candle is unoptimised in
+    // test builds, and this checks the pipeline, not the LSTM's best quality.
+    let o = train(&w, "lstm", &["--lstm-hidden", "8", "--lstm-epochs", "40"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let m = Mlcp::load(w.path("m.mlcp")).expect("model loads");
     assert_eq!(m.family(), "lstm");
+    assert!(
+        m.card()
+            .command
+            .contains("--lstm-hidden 8 --lstm-epochs 40"),
+        "{}",
+        m.card().command
+    );
     assert!(
         m.card().metrics.test_majority.f1 > 0.7,
         "{:?}",
@@ -94,7 +106,7 @@ fn lstm_model_file_trains_and_scans_the_sample_logs() {
 #[test]
 fn lstm_training_without_the_feature_says_how_to_get_it() {
     let w = Workdir::new();
-    let o = train(&w, "lstm");
+    let o = train(&w, "lstm", &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
     assert!(stderr(&o).contains("--features lstm"), "{}", stderr(&o));
 }

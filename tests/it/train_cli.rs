@@ -142,6 +142,15 @@ fn bad_flags_are_named() {
     fails_with(&["--alert-fpr", "0.001"], "calibration negative");
     fails_with(&["--window", "2.1"], "whole number of steps");
     fails_with(&["--lead", "60"], "no path has a window");
+    fails_with(&["--lstm-hidden", "8"], "needs --family lstm");
+    fails_with(
+        &["--family", "dtw-svm", "--lstm-epochs", "5"],
+        "needs --family lstm",
+    );
+    fails_with(
+        &["--family", "lstm", "--lstm-epochs", "0"],
+        "--lstm-epochs must be at least 1",
+    );
 }
 
 fn copy_data(to: &Path) {
@@ -228,4 +237,31 @@ fn bad_rows_in_the_paths_table_are_named() {
         .unwrap();
     let o = train_on(&d);
     assert!(stderr(&o).contains("ref_t"), "{}", stderr(&o));
+}
+
+#[test]
+fn drop_late_avoiders_is_reported_and_recorded_in_the_card() {
+    let work = tempfile::tempdir().unwrap();
+    let out = work.path().join("m.mlcp");
+    let o = bin()
+        .args(["train", "--trees", "10", "--alert-fpr", "0.05", "--data"])
+        .arg(data())
+        .arg("--out")
+        .arg(&out)
+        .arg("--drop-late-avoiders")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The synthetic negatives are not near misses: nothing is left out, and it says so.
+    assert!(
+        stderr(&o).contains("0 late-avoider windows left out of the train and calibration parts"),
+        "{}",
+        stderr(&o)
+    );
+    let card = Mlcp::load(&out).unwrap().card().clone();
+    assert!(
+        card.command.ends_with(" --drop-late-avoiders"),
+        "{}",
+        card.command
+    );
 }
