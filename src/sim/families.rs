@@ -177,6 +177,33 @@ fn base_cfg(space: &BehaviourSpace, rng: &mut StdRng, ego_v: f64) -> SimConfig {
     cfg
 }
 
+/// With probability `leader_share` (no draw at 0), the third vehicle's start and plan as the
+/// adversary's leader: 8–40 m ahead of it in its lane, at its speed −1…+2 m/s, holding its
+/// speed or easing off and on at under 1.5 m/s² (never the hard braking of a pushed cut-in).
+fn maybe_leader(
+    space: &BehaviourSpace,
+    rng: &mut StdRng,
+    cfg: &SimConfig,
+    adversary: &Start,
+    lane: usize,
+) -> Option<(Start, ActorPlan)> {
+    if !(space.leader_share > 0.0 && rng.gen_bool(space.leader_share)) {
+        return None;
+    }
+    let gap = pick(rng, [8.0, 40.0]);
+    let x = adversary.x + 0.5 * (len(cfg, 1) + len(cfg, 2)) + gap;
+    let v = (adversary.v + pick(rng, [-1.0, 2.0])).max(0.0);
+    let mut plan = ActorPlan::constant(cfg.decision_steps(), 2 * lane, 0.0);
+    if rng.gen_bool(0.5) {
+        let t = pick(rng, [1.0, 10.0]);
+        let d = pick(rng, [1.0, 3.0]);
+        from(cfg, &mut plan, t, None, Some(-pick(rng, [0.3, 1.5])));
+        from(cfg, &mut plan, t + d, None, Some(pick(rng, [0.0, 1.0])));
+        from(cfg, &mut plan, t + 2.0 * d, None, Some(0.0));
+    }
+    Some((start(cfg, lane, x, v), plan))
+}
+
 fn len(cfg: &SimConfig, i: usize) -> f64 {
     cfg.params(i).length
 }
@@ -258,11 +285,16 @@ fn cut_in(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         let tb = t0 + pick(rng, space.reaction);
         from(&cfg, &mut adv, tb, None, Some(-pick(rng, space.brake)));
     }
-    let scene = Scene {
+    let mut scene = Scene {
         ego: start(&cfg, ego_lane, 0.0, ego_v),
         adversary: start(&cfg, adj, adv_x, adv_v),
         independent: start(&cfg, adj, ind_x, adv_v),
     };
+    if family != Family::PushedCutIn {
+        if let Some((s, plan)) = maybe_leader(space, rng, &cfg, &scene.adversary, adj) {
+            (scene.independent, ind) = (s, plan);
+        }
+    }
     Script {
         cfg,
         scene,
@@ -341,16 +373,20 @@ fn close_pass(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
     let t_drift = pick(rng, [1.0, (t_side - 2.0).max(1.5)]);
     cfg.actors[1].lat_speed = Some(pick(rng, space.close_pass_speed));
     cfg.actors[1].drift = Some((t_drift, y));
-    let scene = Scene {
+    let mut scene = Scene {
         ego: start(&cfg, ego_lane, 0.0, ego_v),
         adversary: start(&cfg, adj, adv_x, (ego_v + dv).max(0.0)),
         independent: start(&cfg, adj, adv_x - 40.0, ego_v + dv),
     };
+    let mut ind = ActorPlan::constant(k, 2 * adj, 0.0);
+    if let Some((s, plan)) = maybe_leader(space, rng, &cfg, &scene.adversary, adj) {
+        (scene.independent, ind) = (s, plan);
+    }
     Script {
         cfg,
         scene,
         adversary: ActorPlan::constant(k, 2 * adj, 0.0),
-        independent: ActorPlan::constant(k, 2 * adj, 0.0),
+        independent: ind,
         start_t: t_drift,
         min_clear: ORDINARY_CLEAR,
     }
@@ -379,7 +415,8 @@ fn ordinary(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         pick(rng, [15.0, 60.0]),
         ego_v + pick(rng, [0.0, 4.0]),
     );
-    match rng.gen_range(0..3) {
+    let kind = rng.gen_range(0..3);
+    match kind {
         0 => from(&cfg, &mut adv, t0, Some(2 * ego_lane), None),
         1 => {
             adv0.x = pick(rng, [-60.0, -25.0]);
@@ -405,16 +442,23 @@ fn ordinary(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
             }
         }
     }
-    let scene = Scene {
+    let mut scene = Scene {
         ego: start(&cfg, ego_lane, 0.0, ego_v),
         adversary: adv0,
         independent: start(&cfg, outer, pick(rng, [-40.0, 40.0]), ego_v),
     };
+    let mut ind = ActorPlan::constant(k, 2 * outer, 0.0);
+    // Not in stop-and-go, where the adversary leads the ego on a fixed plan.
+    if kind < 2 {
+        if let Some((s, plan)) = maybe_leader(space, rng, &cfg, &scene.adversary, adj) {
+            (scene.independent, ind) = (s, plan);
+        }
+    }
     Script {
         cfg,
         scene,
         adversary: adv,
-        independent: ActorPlan::constant(k, 2 * outer, 0.0),
+        independent: ind,
         start_t: 0.0,
         min_clear: ORDINARY_CLEAR,
     }
@@ -557,5 +601,41 @@ mod tests {
             drift >= 3 && behind >= 3 && parallel >= 3,
             "drift {drift}, behind {behind}, parallel {parallel}"
         );
+    }
+
+    /// Actor 2 drives 8–40 m (bumper to bumper) ahead of actor 1 in its lane at the start.
+    fn leads_the_adversary(log: &FamilyLog) -> bool {
+        let (adv, ind) = (log.frame.track(1).unwrap(), log.frame.track(2).unwrap());
+        let gap = ind.x[0] - adv.x[0] - 0.5 * (adv.length[0] + ind.length[0]);
+        (ind.y[0] - adv.y[0]).abs() < 0.5 && (7.9..40.1).contains(&gap)
+    }
+
+    #[test]
+    fn leader_share_gives_the_adversary_a_leader_that_never_brakes_hard() {
+        let mut space = BehaviourSpace::default();
+        for family in [Family::Ordinary, Family::ClosePass, Family::CutIn] {
+            let at_zero = (0..12)
+                .filter_map(|seed| simulate_family(family, seed, &space))
+                .filter(leads_the_adversary)
+                .count();
+            assert_eq!(at_zero, 0, "{family:?} at leader_share 0");
+        }
+        space.leader_share = 1.0;
+        for family in [Family::Ordinary, Family::ClosePass, Family::CutIn] {
+            let logs: Vec<FamilyLog> = (0..12)
+                .filter_map(|seed| simulate_family(family, seed, &space))
+                .collect();
+            let led = logs.iter().filter(|l| leads_the_adversary(l)).count();
+            // Ordinary stop-and-go (a third of its draws) keeps its third vehicle elsewhere.
+            assert!(led * 2 >= logs.len(), "{family:?}: {led} of {}", logs.len());
+            for log in logs.iter().filter(|l| leads_the_adversary(l)) {
+                let ind = log.frame.track(2).unwrap();
+                let hardest = ind.ax.iter().fold(0.0_f64, |m, a| m.min(*a));
+                assert!(hardest > -1.6, "{family:?}: the leader brakes at {hardest}");
+            }
+        }
+        assert!(space.invalid().is_none());
+        space.leader_share = 1.5;
+        assert!(space.invalid().is_some());
     }
 }

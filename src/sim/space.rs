@@ -29,6 +29,12 @@ pub struct BehaviourSpace {
     /// the recipe it cost recall on the SUMO validation logs and, at equal thresholds, gave
     /// more false alerts, not fewer (README).
     pub lateral_safe_scale: f64,
+    /// Share of the ordinary, close-pass and plain cut-in draws (near-miss cut-ins included)
+    /// whose third vehicle drives ahead of the adversary in the adversary's lane, 8–40 m
+    /// ahead, without hard braking, instead of elsewhere: SUMO's traffic gives almost every
+    /// vehicle a leader, and only pushed cut-ins have one here. 0 (the recipe's value) draws
+    /// nothing, so the recipe's data are unchanged.
+    pub leader_share: f64,
     /// Ego speed in free-flowing traffic, m/s.
     pub ego_speed: [f64; 2],
     /// Ego speed in congestion (stop-and-go following, slow rear-ends), m/s.
@@ -82,6 +88,7 @@ impl Default for BehaviourSpace {
         BehaviourSpace {
             scale: 4.0,
             lateral_safe_scale: 0.0,
+            leader_share: 0.0,
             ego_speed: [5.0, 38.0],
             congestion_speed: [0.5, 12.0],
             congestion_share: 0.25,
@@ -152,6 +159,9 @@ impl BehaviourSpace {
         }
         if !(self.scale >= 0.0 && self.lateral_safe_scale >= 0.0) {
             return Some("behaviour.scale and lateral_safe_scale must be >= 0".into());
+        }
+        if !(0.0..=1.0).contains(&self.leader_share) {
+            return Some("behaviour.leader_share must be in 0..=1".into());
         }
         if !(0.0..=1.0).contains(&self.noise_share) || !(0.0..=1.0).contains(&self.congestion_share)
         {
