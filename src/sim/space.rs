@@ -33,7 +33,9 @@ pub struct BehaviourSpace {
     /// whose third vehicle drives ahead of the adversary in the adversary's lane, 8–40 m
     /// ahead, without hard braking, instead of elsewhere: SUMO's traffic gives almost every
     /// vehicle a leader, and only pushed cut-ins have one here. 0 (the recipe's value) draws
-    /// nothing, so the recipe's data are unchanged.
+    /// nothing, so the recipe's data are unchanged. Tried at 0.5 over four seeds on the SUMO
+    /// validation logs: about half the false alerts at equal thresholds, a little less recall
+    /// (README, "Seeds matter"); not adopted.
     pub leader_share: f64,
     /// Ego speed in free-flowing traffic, m/s.
     pub ego_speed: [f64; 2],
