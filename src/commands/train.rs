@@ -75,6 +75,11 @@ pub struct TrainArgs {
     /// so that up to then they are their own collision twins (README, "late avoiders").
     #[arg(long)]
     pub drop_late_avoiders: bool,
+    /// Forest only: set the alert threshold on out-of-fold scores of all negatives of the
+    /// train and calibration parts, over K batch-grouped folds (cross-conformal; K more
+    /// forest fits), instead of on the calibration part alone.
+    #[arg(long, value_name = "K")]
+    pub threshold_folds: Option<usize>,
 }
 
 /// Hyperparameters a `--config` TOML file may set.
@@ -147,11 +152,15 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     if args.drop_late_avoiders {
         c.push_str(" --drop-late-avoiders");
     }
+    if let Some(k) = args.threshold_folds {
+        c.push_str(&format!(" --threshold-folds {k}"));
+    }
     c
 }
 
-/// `--lstm-hidden` / `--lstm-epochs` go with `--family lstm` only, and are at least 1.
-fn check_lstm_flags(args: &TrainArgs) -> anyhow::Result<()> {
+/// `--lstm-hidden` / `--lstm-epochs` go with `--family lstm` only and are at least 1;
+/// `--threshold-folds` goes with the forest only and is at least 2.
+fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
     for (flag, v) in [
         ("--lstm-hidden", args.lstm_hidden),
         ("--lstm-epochs", args.lstm_epochs),
@@ -165,7 +174,14 @@ fn check_lstm_flags(args: &TrainArgs) -> anyhow::Result<()> {
             _ => {}
         }
     }
-    Ok(())
+    match args.threshold_folds {
+        Some(_) if args.family != Family::Forest => anyhow::bail!(
+            "--threshold-folds is a forest setting (not --family {})",
+            args.family.as_str()
+        ),
+        Some(k) if k < 2 => anyhow::bail!("--threshold-folds must be at least 2, got {k}"),
+        _ => Ok(()),
+    }
 }
 
 /// `NAME.card.md` / `NAME.card.json` beside the model.
@@ -197,7 +213,7 @@ pub fn write_model(model: &Mlcp, out: &Path) -> anyhow::Result<()> {
 
 pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
     let params = forest_params(args)?;
-    check_lstm_flags(args)?;
+    check_family_flags(args)?;
     let spec = FeatureSpec::new(args.lead, args.window, args.step);
     spec.validate().context("invalid --lead/--window/--step")?;
     let paths = read_paths(&args.data)?;
@@ -257,6 +273,7 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
         data_hash: hash,
         lstm_hidden: args.lstm_hidden,
         lstm_epochs: args.lstm_epochs,
+        threshold_folds: args.threshold_folds,
         recipe: crate::mlcp::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {
             crate::mlcp::recipe::Recipe {
                 rebuild: crate::mlcp::recipe::REBUILD_COMMAND.into(),

@@ -27,6 +27,10 @@ pub struct TrainConfig {
     /// keeps `LstmParams`' defaults. Only the LSTM reads them.
     pub lstm_hidden: Option<usize>,
     pub lstm_epochs: Option<usize>,
+    /// `train --threshold-folds K`: set the forest's threshold on out-of-fold scores of every
+    /// negative of the train and calibration parts (K batch-grouped folds) instead of on the
+    /// calibration part alone. `None`: split-conformal, as the bundled model.
+    pub threshold_folds: Option<usize>,
     /// The data's recipe, when it has wide families.
     pub recipe: Option<super::recipe::Recipe>,
 }
@@ -65,10 +69,13 @@ pub fn train_model(
     let calib = set.subset(|i| parts[i] == Part::Calibration);
     let test = set.subset(|i| parts[i] == Part::Test);
     let (forest, train_time_s) = timed_fit(&train, &cfg.params)?;
-    let neg: Vec<f64> = (0..calib.len())
-        .filter(|&i| calib.y[i] == 0)
-        .map(|i| forest.score(calib.row(i)))
-        .collect();
+    let neg: Vec<f64> = match cfg.threshold_folds {
+        Some(k) => out_of_fold_negatives(paths, set, parts, &cfg.params, k)?,
+        None => (0..calib.len())
+            .filter(|&i| calib.y[i] == 0)
+            .map(|i| forest.score(calib.row(i)))
+            .collect(),
+    };
     let fitted = Fitted {
         family: None,
         family_note: None,
@@ -81,8 +88,57 @@ pub fn train_model(
         calib_negatives: neg,
         test_scores: forest.score_rows(&test.x),
     };
-    let (threshold, card) = calibrate_and_card(cfg, paths, set, parts, &test.y, fitted)?;
+    let (threshold, mut card) = calibrate_and_card(cfg, paths, set, parts, &test.y, fitted)?;
+    if let Some(k) = cfg.threshold_folds {
+        card.threshold.method = format!(
+            "cross-conformal: the ⌈(n+1)(1-α)⌉-th smallest vote share of the n negatives of the train and calibration parts, each scored by a forest fitted without its batch's fold ({k} batch-grouped folds)"
+        );
+    }
     Mlcp::new(cfg.spec.clone(), forest, threshold, card)
+}
+
+/// Out-of-fold vote shares of the negatives of the train and calibration parts: their batches
+/// are dealt into `k` folds (shuffled, seeded by the forest's seed), and each fold's negatives
+/// are scored by a forest (the same parameters) fitted on the other folds of both parts.
+pub fn out_of_fold_negatives(
+    paths: &[PathMeta],
+    set: &WindowSet,
+    parts: &[Part],
+    params: &ForestParams,
+    k: usize,
+) -> Result<Vec<f64>, ModelError> {
+    use rand::seq::SliceRandom;
+    use rand::SeedableRng;
+    if k < 2 {
+        return Err(ModelError::Params {
+            flag: "--threshold-folds",
+            what: format!("must be at least 2, got {k}"),
+        });
+    }
+    let pool = |i: usize| parts[i] != Part::Test;
+    let batch = |i: usize| paths[set.path_index[i]].batch_id;
+    let mut batches: Vec<u64> = (0..set.len()).filter(|&i| pool(i)).map(batch).collect();
+    batches.sort_unstable();
+    batches.dedup();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(params.seed ^ 0xC0F0_1D5E_ED00_0001);
+    batches.shuffle(&mut rng);
+    let fold_of: BTreeMap<u64, usize> = batches
+        .iter()
+        .enumerate()
+        .map(|(j, &b)| (b, j % k))
+        .collect();
+    let fold = |i: usize| fold_of[&batch(i)];
+    let mut neg = Vec::new();
+    for f in 0..k {
+        let fit = set.subset(|i| pool(i) && fold(i) != f);
+        let (forest, _) = timed_fit(&fit, params)?;
+        neg.extend(
+            (0..set.len())
+                .filter(|&i| pool(i) && fold(i) == f && set.y[i] == 0)
+                .map(|i| forest.score(set.row(i))),
+        );
+    }
+    Ok(neg)
 }
 
 /// `--alert-fpr` is a rate in (0, 1).

@@ -151,6 +151,14 @@ fn bad_flags_are_named() {
         &["--family", "lstm", "--lstm-epochs", "0"],
         "--lstm-epochs must be at least 1",
     );
+    fails_with(
+        &["--threshold-folds", "1"],
+        "--threshold-folds must be at least 2",
+    );
+    fails_with(
+        &["--family", "dtw-svm", "--threshold-folds", "3"],
+        "--threshold-folds is a forest setting",
+    );
 }
 
 fn copy_data(to: &Path) {
@@ -264,4 +272,27 @@ fn drop_late_avoiders_is_reported_and_recorded_in_the_card() {
         "{}",
         card.command
     );
+}
+
+#[test]
+fn threshold_folds_sets_the_threshold_on_every_train_and_calibration_negative() {
+    let work = tempfile::tempdir().unwrap();
+    let out = work.path().join("m.mlcp");
+    let o = train(&out, &["--trees", "10", "--threshold-folds", "3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let card = Mlcp::load(&out).unwrap().card().clone();
+    assert!(
+        card.command.ends_with(" --threshold-folds 3"),
+        "{}",
+        card.command
+    );
+    let t = &card.threshold;
+    assert!(t.method.starts_with("cross-conformal"), "{}", t.method);
+    let negatives = |part: &str| card.split.windows[part][0];
+    assert_eq!(
+        t.n_calibration_negatives,
+        negatives("train") + negatives("calibration")
+    );
+    assert!(t.calibration_false_alert_rate <= 0.05, "{t:?}");
+    assert!(t.value > 0.0 && t.value < 1.0, "{t:?}");
 }
