@@ -7,7 +7,7 @@ use crate::scan::scripted::{frame, Script};
 
 fn obb(tr: &ActorTrack, t: f64) -> Obb {
     let s = tr.at(t).unwrap();
-    Obb::new(s.x, s.y, s.yaw, s.length, s.width)
+    s.obb()
 }
 
 /// First contact by brute force at 1 ms.

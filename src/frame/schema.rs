@@ -195,6 +195,13 @@ pub struct Sample {
     pub width: f64,
 }
 
+impl Sample {
+    /// The actor's oriented box at this sample.
+    pub fn obb(&self) -> crate::geom::Obb {
+        crate::geom::Obb::new(self.x, self.y, self.yaw, self.length, self.width)
+    }
+}
+
 /// One sample as a reader found it: heading and acceleration may be missing and are then
 /// derived by [`crate::frame::FrameBuilder`].
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -245,12 +245,7 @@ const AVOID_LOOKBACK_S: f64 = 6.0;
 /// the window's end such a run is its own collision twin (README, "late avoiders").
 pub fn late_avoider(ego: &ActorTrack, other: &ActorTrack, t_end: f64, ref_t: f64) -> bool {
     let near = match (ego.at(ref_t), other.at(ref_t)) {
-        (Some(e), Some(o)) => {
-            let b = |s: &crate::frame::Sample| {
-                crate::geom::Obb::new(s.x, s.y, s.yaw, s.length, s.width)
-            };
-            b(&e).gap(&b(&o)) < NEAR_MISS_GAP
-        }
+        (Some(e), Some(o)) => e.obb().gap(&o.obb()) < NEAR_MISS_GAP,
         _ => false,
     };
     if !near {

@@ -10,8 +10,7 @@ use crate::geom::Obb;
 const CONTACT_PRECISION_S: f64 = 1e-3;
 
 fn obb(tr: &ActorTrack, t: f64) -> Option<Obb> {
-    let s = tr.at(t)?;
-    Some(Obb::new(s.x, s.y, s.yaw, s.length, s.width))
+    Some(tr.at(t)?.obb())
 }
 
 fn overlap_at(a: &ActorTrack, b: &ActorTrack, t: f64) -> bool {

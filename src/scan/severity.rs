@@ -19,7 +19,6 @@ use super::events::{Event, EventKind};
 use super::{in_proximity, ScanSettings, TtcRule, WindowScorer};
 use crate::features::Traffic;
 use crate::frame::{ActorTrack, Sample};
-use crate::geom::Obb;
 use crate::road::RoadFrame;
 use serde::Serialize;
 
@@ -63,10 +62,6 @@ fn closing_speed(e: &Sample, o: &Sample) -> Option<f64> {
     (d > 1e-9).then(|| -(dx * (o.vx - e.vx) + dy * (o.vy - e.vy)) / d)
 }
 
-fn obb(s: &Sample) -> Obb {
-    Obb::new(s.x, s.y, s.yaw, s.length, s.width)
-}
-
 /// The approach interval of an event, or `None` when it lies outside both tracks.
 fn approach(ev: &Event, lead_s: f64, ego: &ActorTrack, other: &ActorTrack) -> Option<(f64, f64)> {
     let lo = ego.time_range().0.max(other.time_range().0);
@@ -102,7 +97,7 @@ pub fn severity(ev: &Event, lead_s: f64, ego: &ActorTrack, other: &ActorTrack) -
         let (Some(e), Some(o)) = (ego.at(t), other.at(t)) else {
             continue;
         };
-        let gap = obb(&e).gap(&obb(&o));
+        let gap = e.obb().gap(&o.obb());
         if min_gap.is_none_or(|(g, _)| gap < g) {
             min_gap = Some((gap, t));
         }

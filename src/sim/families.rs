@@ -177,31 +177,34 @@ fn base_cfg(space: &BehaviourSpace, rng: &mut StdRng, ego_v: f64) -> SimConfig {
     cfg
 }
 
-/// With probability `leader_share` (no draw at 0), the third vehicle's start and plan as the
-/// adversary's leader: 8–40 m ahead of it in its lane, at its speed −1…+2 m/s, holding its
-/// speed or easing off and on at under 1.5 m/s² (never the hard braking of a pushed cut-in).
+/// With probability `leader_share` (no draw at 0), makes the third vehicle (`scene.independent`
+/// and its `plan`) the adversary's leader: 8–40 m ahead of it in its lane `lane`, at its speed
+/// −1…+2 m/s, holding its speed or easing off and on at under 1.5 m/s² (never the hard braking
+/// of a pushed cut-in).
 fn maybe_leader(
     space: &BehaviourSpace,
     rng: &mut StdRng,
     cfg: &SimConfig,
-    adversary: &Start,
     lane: usize,
-) -> Option<(Start, ActorPlan)> {
+    scene: &mut Scene,
+    plan: &mut ActorPlan,
+) {
     if !(space.leader_share > 0.0 && rng.gen_bool(space.leader_share)) {
-        return None;
+        return;
     }
+    let adversary = scene.adversary;
     let gap = pick(rng, [8.0, 40.0]);
     let x = adversary.x + 0.5 * (len(cfg, 1) + len(cfg, 2)) + gap;
     let v = (adversary.v + pick(rng, [-1.0, 2.0])).max(0.0);
-    let mut plan = ActorPlan::constant(cfg.decision_steps(), 2 * lane, 0.0);
+    *plan = ActorPlan::constant(cfg.decision_steps(), 2 * lane, 0.0);
     if rng.gen_bool(0.5) {
         let t = pick(rng, [1.0, 10.0]);
         let d = pick(rng, [1.0, 3.0]);
-        from(cfg, &mut plan, t, None, Some(-pick(rng, [0.3, 1.5])));
-        from(cfg, &mut plan, t + d, None, Some(pick(rng, [0.0, 1.0])));
-        from(cfg, &mut plan, t + 2.0 * d, None, Some(0.0));
+        from(cfg, plan, t, None, Some(-pick(rng, [0.3, 1.5])));
+        from(cfg, plan, t + d, None, Some(pick(rng, [0.0, 1.0])));
+        from(cfg, plan, t + 2.0 * d, None, Some(0.0));
     }
-    Some((start(cfg, lane, x, v), plan))
+    scene.independent = start(cfg, lane, x, v);
 }
 
 fn len(cfg: &SimConfig, i: usize) -> f64 {
@@ -291,9 +294,7 @@ fn cut_in(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         independent: start(&cfg, adj, ind_x, adv_v),
     };
     if family != Family::PushedCutIn {
-        if let Some((s, plan)) = maybe_leader(space, rng, &cfg, &scene.adversary, adj) {
-            (scene.independent, ind) = (s, plan);
-        }
+        maybe_leader(space, rng, &cfg, adj, &mut scene, &mut ind);
     }
     Script {
         cfg,
@@ -379,9 +380,7 @@ fn close_pass(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         independent: start(&cfg, adj, adv_x - 40.0, ego_v + dv),
     };
     let mut ind = ActorPlan::constant(k, 2 * adj, 0.0);
-    if let Some((s, plan)) = maybe_leader(space, rng, &cfg, &scene.adversary, adj) {
-        (scene.independent, ind) = (s, plan);
-    }
+    maybe_leader(space, rng, &cfg, adj, &mut scene, &mut ind);
     Script {
         cfg,
         scene,
@@ -450,9 +449,7 @@ fn ordinary(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
     let mut ind = ActorPlan::constant(k, 2 * outer, 0.0);
     // Not in stop-and-go, where the adversary leads the ego on a fixed plan.
     if kind < 2 {
-        if let Some((s, plan)) = maybe_leader(space, rng, &cfg, &scene.adversary, adj) {
-            (scene.independent, ind) = (s, plan);
-        }
+        maybe_leader(space, rng, &cfg, adj, &mut scene, &mut ind);
     }
     Script {
         cfg,
