@@ -2,8 +2,9 @@
 //! alert threshold → model file + model card (Markdown and JSON beside it).
 
 use super::{Ctx, Outcome};
-use crate::features::FeatureSpec;
-use crate::mlcp::data::{build_windows, data_hash, read_paths};
+use crate::features::{FeatureSpec, STEP_FEATURES};
+use crate::mlcp::card::SlidingNegatives;
+use crate::mlcp::data::{build_windows, data_hash, read_paths, sliding_negatives};
 use crate::mlcp::seq_training::{train_family, Family};
 use crate::mlcp::split::Part;
 use crate::mlcp::training::{split_windows, TrainConfig, DEFAULT_FRACTIONS};
@@ -80,6 +81,17 @@ pub struct TrainArgs {
     /// forest fits), instead of on the calibration part alone.
     #[arg(long, value_name = "K")]
     pub threshold_folds: Option<usize>,
+    /// Forest only: set these per-step features (comma-separated names, as in the card's
+    /// feature list, e.g. room_left,room_right) to 0 in every window before the split, so the
+    /// forest never splits on them: an ablation. The card records them.
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub ablate: Vec<String>,
+    /// Forest only: add to the train part, from every path without a collision, negative
+    /// windows ending every S seconds over the whole path (the ego with the adversary and with
+    /// the third vehicle, wherever `scan` would score them), not only the one at the path's
+    /// reference time. Calibration and test keep one window per path.
+    #[arg(long, value_name = "S")]
+    pub sliding_negatives: Option<f64>,
 }
 
 /// Hyperparameters a `--config` TOML file may set.
@@ -155,7 +167,38 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     if let Some(k) = args.threshold_folds {
         c.push_str(&format!(" --threshold-folds {k}"));
     }
+    if let Some(sv) = args.sliding_negatives {
+        c.push_str(&format!(" --sliding-negatives {sv}"));
+    }
+    if !args.ablate.is_empty() {
+        let names: Vec<&str> = args.ablate.iter().map(|n| n.trim()).collect();
+        c.push_str(&format!(" --ablate {}", names.join(",")));
+    }
     c
+}
+
+/// The step-feature columns `--ablate` names, in [`STEP_FEATURES`] order; an unknown or
+/// repeated name is an error that lists the valid ones.
+pub fn ablate_columns(names: &[String]) -> anyhow::Result<Vec<usize>> {
+    let mut cols = Vec::with_capacity(names.len());
+    for n in names {
+        let n = n.trim();
+        let Some(j) = STEP_FEATURES.iter().position(|f| *f == n) else {
+            anyhow::bail!(
+                "--ablate: no per-step feature is called {n:?}; the features are {}",
+                STEP_FEATURES.join(", ")
+            );
+        };
+        if cols.contains(&j) {
+            anyhow::bail!("--ablate names {n:?} twice");
+        }
+        cols.push(j);
+    }
+    if cols.len() == STEP_FEATURES.len() {
+        anyhow::bail!("--ablate names every feature: nothing would be left to learn from");
+    }
+    cols.sort_unstable();
+    Ok(cols)
 }
 
 /// `--lstm-hidden` / `--lstm-epochs` go with `--family lstm` only and are at least 1;
@@ -180,8 +223,25 @@ fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
             args.family.as_str()
         ),
         Some(k) if k < 2 => anyhow::bail!("--threshold-folds must be at least 2, got {k}"),
-        _ => Ok(()),
+        _ => {}
     }
+    match args.sliding_negatives {
+        Some(_) if args.family != Family::Forest => anyhow::bail!(
+            "--sliding-negatives is a forest setting (not --family {})",
+            args.family.as_str()
+        ),
+        Some(sv) if !(sv.is_finite() && sv > 0.0) => {
+            anyhow::bail!("--sliding-negatives must be a positive number of seconds, got {sv}")
+        }
+        _ => {}
+    }
+    if !args.ablate.is_empty() && args.family != Family::Forest {
+        anyhow::bail!(
+            "--ablate is a forest setting (not --family {})",
+            args.family.as_str()
+        );
+    }
+    Ok(())
 }
 
 /// `NAME.card.md` / `NAME.card.json` beside the model.
@@ -214,14 +274,16 @@ pub fn write_model(model: &Mlcp, out: &Path) -> anyhow::Result<()> {
 pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
     let params = forest_params(args)?;
     check_family_flags(args)?;
+    let ablated = ablate_columns(&args.ablate)?;
     let spec = FeatureSpec::new(args.lead, args.window, args.step);
     spec.validate().context("invalid --lead/--window/--step")?;
     let paths = read_paths(&args.data)?;
     ctx.note(format!("{} paths in {}", paths.len(), args.data.display()));
     let pb = ctx.progress(paths.len() as u64, "windows");
     let tick = || pb.inc(1);
-    let sets = build_windows(&args.data, &paths, &spec, &[args.lead], &tick)?;
+    let mut sets = build_windows(&args.data, &paths, &spec, &[args.lead], &tick)?;
     pb.finish_and_clear();
+    sets[0].ablate(&ablated, STEP_FEATURES.len());
     let set = &sets[0];
     if set.is_empty() {
         anyhow::bail!(
@@ -257,6 +319,40 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
     } else {
         (set, parts)
     };
+    let with_sliding;
+    let mut sliding = None;
+    let (set, parts) = match args.sliding_negatives {
+        Some(every) => {
+            let negs = paths.iter().filter(|p| p.label == 0).count();
+            let pb = ctx.progress(negs as u64, "sliding negatives");
+            let tick = || pb.inc(1);
+            let mut extra = sliding_negatives(&args.data, &paths, &spec, every, &tick)?;
+            pb.finish_and_clear();
+            extra.ablate(&ablated, STEP_FEATURES.len());
+            // Only the batches of the train part: calibration and test keep one window per path.
+            let batch = |pi: usize| paths[pi].batch_id;
+            let train_batches: std::collections::BTreeSet<u64> = (0..set.len())
+                .filter(|&i| parts[i] == Part::Train)
+                .map(|i| batch(set.path_index[i]))
+                .collect();
+            let extra = extra.subset(|i| train_batches.contains(&batch(extra.path_index[i])));
+            ctx.note(format!(
+                "{} sliding negative windows (every {every} s) added to the train part",
+                extra.len()
+            ));
+            sliding = Some(SlidingNegatives {
+                every_s: every,
+                windows: extra.len(),
+            });
+            let mut all = set.clone();
+            all.append(&extra);
+            let mut p = parts;
+            p.extend(std::iter::repeat_n(Part::Train, extra.len()));
+            with_sliding = all;
+            (&with_sliding, p)
+        }
+        None => (set, parts),
+    };
     let name = args
         .out
         .file_stem()
@@ -274,6 +370,11 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
         lstm_hidden: args.lstm_hidden,
         lstm_epochs: args.lstm_epochs,
         threshold_folds: args.threshold_folds,
+        ablated: ablated
+            .iter()
+            .map(|&j| STEP_FEATURES[j].to_string())
+            .collect(),
+        sliding,
         recipe: crate::mlcp::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {
             crate::mlcp::recipe::Recipe {
                 rebuild: crate::mlcp::recipe::REBUILD_COMMAND.into(),

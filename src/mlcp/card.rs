@@ -33,6 +33,23 @@ pub struct ModelCard {
     pub threshold: ThresholdInfo,
     /// Per-step features by how often the forest splits on them.
     pub top_features: Vec<FeatureUse>,
+    /// Per-step features set to 0 in every training window (`train --ablate`), so the model
+    /// never uses them; empty for a model trained on all features.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ablated_features: Vec<String>,
+    /// Extra negative windows in the train part (`train --sliding-negatives`); they are
+    /// counted in the data and split tables.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sliding_negatives: Option<SlidingNegatives>,
+}
+
+/// `train --sliding-negatives S`: negative windows every `every_s` seconds over the paths
+/// without a collision, added to the train part.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SlidingNegatives {
+    pub every_s: f64,
+    /// How many were added.
+    pub windows: usize,
 }
 
 /// The training data.
@@ -156,6 +173,20 @@ impl ModelCard {
                 s,
                 "Generated with seed {seed} (`mlcp-audit generate --seed {seed}{scen} --out {}`).\n",
                 d.dir
+            );
+        }
+        if let Some(sn) = &self.sliding_negatives {
+            let _ = writeln!(
+                s,
+                "Sliding negatives: {} windows ending every {} s over the paths without a collision (the ego with the adversary and with the third vehicle, where `scan` would score them) were added to the train part (`--sliding-negatives`); the tables below count them.\n",
+                sn.windows, sn.every_s
+            );
+        }
+        if !self.ablated_features.is_empty() {
+            let _ = writeln!(
+                s,
+                "Ablated: {} set to 0 at every step of every training window (`--ablate`), so the forest never splits on them.\n",
+                self.ablated_features.join(", ")
             );
         }
         let _ = writeln!(s, "| path type | label 0 | label 1 |\n|---|---|---|");

@@ -223,6 +223,36 @@ impl WindowSet {
         s
     }
 
+    /// Sets per-step features `columns` (indices into the step's features) to 0 at every
+    /// step of every row, so that a forest fitted on the set cannot split on them (a feature
+    /// constant over a node is never a split candidate): `train --ablate`. `step_len` is the
+    /// number of features per step.
+    pub fn ablate(&mut self, columns: &[usize], step_len: usize) {
+        if columns.is_empty() || step_len == 0 {
+            return;
+        }
+        for row in self.x.chunks_exact_mut(self.n_features) {
+            for step in row.chunks_exact_mut(step_len) {
+                for &j in columns {
+                    step[j] = 0.0;
+                }
+            }
+        }
+    }
+
+    /// Appends the rows of `other` (the same features).
+    pub fn append(&mut self, other: &WindowSet) {
+        debug_assert_eq!(self.n_features, other.n_features);
+        self.x.extend_from_slice(&other.x);
+        self.y.extend_from_slice(&other.y);
+        self.path_index.extend_from_slice(&other.path_index);
+        if self.late_avoider.len() == self.len() - other.len() {
+            self.late_avoider.extend(
+                (0..other.len()).map(|i| other.late_avoider.get(i).copied().unwrap_or(false)),
+            );
+        }
+    }
+
     /// True when row `i` is a [`late_avoider`].
     pub fn is_late_avoider(&self, i: usize) -> bool {
         self.late_avoider.get(i).copied().unwrap_or(false)
@@ -291,24 +321,10 @@ pub fn build_windows(
         .zip(frames.par_iter())
         .map(|(p, frame)| {
             let path = dir.join(&p.file);
-            let missing = |actor, role| DataError::MissingActor {
-                path: path.clone(),
-                actor,
-                role,
-            };
             let cfg = ConditionConfig::default();
-            let c = condition_frame(frame, &cfg).map_err(|e| DataError::Frame {
-                path: path.clone(),
-                msg: format!("cannot condition the tracks: {e}"),
-            })?;
-            let ego = c
-                .frame
-                .track(EGO_ID)
-                .ok_or_else(|| missing(EGO_ID, "ego"))?;
-            let other = c
-                .frame
-                .track(ADVERSARY_ID)
-                .ok_or_else(|| missing(ADVERSARY_ID, "adversary"))?;
+            let c = conditioned(frame, &cfg, &path)?;
+            let ego = actor(&c, EGO_ID, "ego", &path)?;
+            let other = actor(&c, ADVERSARY_ID, "adversary", &path)?;
             // The road frame of the ego's whole (conditioned) path, as the scanner builds it.
             let road = RoadFrame::from_track(&ego, DEFAULT_LANE_WIDTH);
             let (ego_segs, other_segs) =
@@ -324,18 +340,11 @@ pub fn build_windows(
                     holding(&ego_segs, t_end, &ego),
                     holding(&other_segs, t_end, &other),
                 );
-                match window_features(spec, &road, &traffic, &e, &o, t_end, &mut out) {
-                    Ok(()) => rows.push(Some((
-                        out,
-                        p.label == 0 && late_avoider(&ego, &other, t_end, p.ref_t),
-                    ))),
-                    Err(WindowError::OutsideTrack { .. }) => rows.push(None),
-                    Err(e) => {
-                        return Err(DataError::Frame {
-                            path: path.clone(),
-                            msg: e.to_string(),
-                        })
-                    }
+                if window_inside(spec, (&road, &traffic), (&e, &o), t_end, &mut out, &path)? {
+                    let late = p.label == 0 && late_avoider(&ego, &other, t_end, p.ref_t);
+                    rows.push(Some((out, late)));
+                } else {
+                    rows.push(None);
                 }
             }
             Ok(rows)
@@ -364,6 +373,140 @@ pub fn build_windows(
         }
     }
     Ok(sets)
+}
+
+/// A generated frame conditioned as `scan` conditions logs ([`condition_frame`]).
+fn conditioned(
+    frame: &TrajectoryFrame,
+    cfg: &ConditionConfig,
+    path: &Path,
+) -> Result<crate::condition::Conditioned, DataError> {
+    condition_frame(frame, cfg).map_err(|e| DataError::Frame {
+        path: path.to_path_buf(),
+        msg: format!("cannot condition the tracks: {e}"),
+    })
+}
+
+/// Actor `id` (the `role` it plays) of a conditioned frame, or an error naming the file.
+fn actor<'a>(
+    c: &'a crate::condition::Conditioned,
+    id: u64,
+    role: &'static str,
+    path: &Path,
+) -> Result<ActorTrack<'a>, DataError> {
+    c.frame.track(id).ok_or_else(|| DataError::MissingActor {
+        path: path.to_path_buf(),
+        actor: id,
+        role,
+    })
+}
+
+/// The window of `pair` ending at `t_end` into `out`: `Ok(false)` when it falls outside a
+/// track (the path is skipped there), any other problem an error naming the frame's `path`.
+fn window_inside(
+    spec: &FeatureSpec,
+    (road, traffic): (&RoadFrame, &Traffic),
+    (ego, other): (&ActorTrack, &ActorTrack),
+    t_end: f64,
+    out: &mut [f64],
+    path: &Path,
+) -> Result<bool, DataError> {
+    match window_features(spec, road, traffic, ego, other, t_end, out) {
+        Ok(()) => Ok(true),
+        Err(WindowError::OutsideTrack { .. }) => Ok(false),
+        Err(e) => Err(DataError::Frame {
+            path: path.to_path_buf(),
+            msg: e.to_string(),
+        }),
+    }
+}
+
+/// The independent adversary's actor id in generated frames (the third vehicle).
+pub const INDEPENDENT_ID: u64 = 2;
+
+/// Extra negative windows for `train --sliding-negatives S`: from every path labelled 0 (nothing
+/// collides in it), windows ending every `every_s` seconds (on the `R` grid) over the whole
+/// path, of the ego with the adversary and with the third vehicle, wherever `scan` would score
+/// them (both tracks hold the window, and the other meets the scan's proximity precondition at
+/// the window's end, [`crate::scan::in_proximity`] with the default settings). One window per
+/// path at its reference time, as [`build_windows`] takes, shows the forest a few moments of
+/// each negative run; `scan` slides over all of them. Frames are conditioned as in
+/// [`build_windows`]. Rows point at their path (`path_index`), so a grouped split keeps them
+/// with their batch.
+pub fn sliding_negatives(
+    dir: &Path,
+    paths: &[PathMeta],
+    spec: &FeatureSpec,
+    every_s: f64,
+    on_path: &(dyn Fn() + Sync),
+) -> Result<WindowSet, DataError> {
+    let nf = spec.n_features();
+    let stride = (every_s / spec.step_s).round().max(1.0);
+    let settings = crate::scan::ScanSettings::default();
+    let negatives: Vec<usize> = (0..paths.len()).filter(|&i| paths[i].label == 0).collect();
+    let mut frames = Vec::with_capacity(negatives.len());
+    for &i in &negatives {
+        frames.push(read_frame(&dir.join(&paths[i].file))?);
+        on_path();
+    }
+    let per_path: Result<Vec<Vec<f64>>, DataError> = negatives
+        .par_iter()
+        .zip(frames.par_iter())
+        .map(|(&pi, frame)| {
+            let path = dir.join(&paths[pi].file);
+            let cfg = ConditionConfig::default();
+            let c = conditioned(frame, &cfg, &path)?;
+            let ego = actor(&c, EGO_ID, "ego", &path)?;
+            let road = RoadFrame::from_track(&ego, DEFAULT_LANE_WIDTH);
+            let ego_segs = ego.segments(cfg.max_gap_s);
+            let tracks = c.frame.tracks();
+            let traffic = Traffic::around(&tracks, EGO_ID, &ObjectClass::VEHICLES, cfg.max_gap_s);
+            let mut rows = Vec::new();
+            let mut out = vec![0.0; nf];
+            for id in [ADVERSARY_ID, INDEPENDENT_ID] {
+                let Some(other) = c.frame.track(id) else {
+                    continue;
+                };
+                let other_segs = other.segments(cfg.max_gap_s);
+                let (t0, t1) = ego.time_range();
+                let first = ((t0 + spec.window_s) / spec.step_s / stride).ceil() as i64;
+                let last = (t1 / spec.step_s / stride).floor() as i64;
+                for k in first..=last {
+                    let t_end = k as f64 * stride * spec.step_s;
+                    let (e, o) = (
+                        holding(&ego_segs, t_end, &ego),
+                        holding(&other_segs, t_end, &other),
+                    );
+                    let near = match (e.at(t_end), o.at(t_end)) {
+                        (Some(se), Some(so)) => {
+                            crate::scan::in_proximity(&road, &se, &so, &settings)
+                        }
+                        _ => false,
+                    };
+                    if !near {
+                        continue;
+                    }
+                    if window_inside(spec, (&road, &traffic), (&e, &o), t_end, &mut out, &path)? {
+                        rows.extend_from_slice(&out);
+                    }
+                }
+            }
+            Ok(rows)
+        })
+        .collect();
+    let mut set = WindowSet {
+        lead_s: spec.lead_s,
+        n_features: nf,
+        ..Default::default()
+    };
+    for (&pi, rows) in negatives.iter().zip(per_path?) {
+        let n = rows.len() / nf;
+        set.x.extend_from_slice(&rows);
+        set.y.extend(std::iter::repeat_n(0, n));
+        set.path_index.extend(std::iter::repeat_n(pi, n));
+        set.late_avoider.extend(std::iter::repeat_n(false, n));
+    }
+    Ok(set)
 }
 
 /// The last segment starting at or before `t` (the first when none does): a window ending in
@@ -406,6 +549,50 @@ pub fn data_hash(dir: &Path, paths: &[PathMeta]) -> Result<String, DataError> {
 mod tests {
     use super::*;
     use crate::frame::Role;
+
+    #[test]
+    fn sliding_negatives_come_from_negative_paths_only_and_grow_with_the_rate() {
+        let dir = tempfile::tempdir().unwrap();
+        crate::mlcp::synthetic::write_dataset(dir.path(), 6, 2, 5).unwrap();
+        let paths = read_paths(dir.path()).unwrap();
+        let spec = FeatureSpec::default();
+        let every_1 = sliding_negatives(dir.path(), &paths, &spec, 1.0, &|| {}).unwrap();
+        let every_2 = sliding_negatives(dir.path(), &paths, &spec, 2.0, &|| {}).unwrap();
+        assert!(!every_1.is_empty());
+        assert_eq!(every_1.x.len(), every_1.len() * spec.n_features());
+        assert!(every_1.y.iter().all(|&y| y == 0));
+        assert!(every_1.path_index.iter().all(|&p| paths[p].label == 0));
+        assert_eq!(every_1.late_avoider.len(), every_1.len());
+        // Windows every 2 s are every other one of those every 1 s (both on the R grid).
+        assert!(every_2.len() < every_1.len() && every_2.len() * 3 > every_1.len());
+        let rows = |s: &WindowSet| -> Vec<Vec<u64>> {
+            (0..s.len())
+                .map(|i| s.row(i).iter().map(|v| v.to_bits()).collect())
+                .collect()
+        };
+        let one = rows(&every_1);
+        assert!(rows(&every_2).iter().all(|r| one.contains(r)));
+    }
+
+    #[test]
+    fn ablate_zeroes_the_named_columns_at_every_step_and_nothing_else() {
+        // Two rows of two steps of three features: values 1..=12.
+        let mut set = WindowSet {
+            n_features: 6,
+            x: (1..=12).map(f64::from).collect(),
+            y: vec![0, 1],
+            path_index: vec![0, 1],
+            ..Default::default()
+        };
+        set.ablate(&[1], 3);
+        assert_eq!(
+            set.x,
+            [1., 0., 3., 4., 0., 6., 7., 0., 9., 10., 0., 12.].to_vec()
+        );
+        set.ablate(&[], 3);
+        set.ablate(&[0, 2], 3);
+        assert!(set.x.iter().all(|&v| v == 0.0));
+    }
 
     /// 10 Hz over 0–10 s: the ego at 20 m/s behind a car 4.6 m long, both 1.9 m wide; the
     /// car's centre `gap` + 4.6 m ahead at 8 s; the ego decelerates at 4 m/s² from `brake_t`.

@@ -31,6 +31,11 @@ pub struct TrainConfig {
     /// negative of the train and calibration parts (K batch-grouped folds) instead of on the
     /// calibration part alone. `None`: split-conformal, as the bundled model.
     pub threshold_folds: Option<usize>,
+    /// `train --ablate`: the per-step features the windows were stripped of (recorded in the
+    /// card; the stripping itself is [`WindowSet::ablate`], done before the split).
+    pub ablated: Vec<String>,
+    /// `train --sliding-negatives`: what was added to the train part.
+    pub sliding: Option<super::card::SlidingNegatives>,
     /// The data's recipe, when it has wide families.
     pub recipe: Option<super::recipe::Recipe>,
 }
@@ -208,6 +213,8 @@ pub(crate) fn calibrate_and_card(
             &at_threshold,
         ),
         top_features: fitted.top_features,
+        ablated_features: cfg.ablated.clone(),
+        sliding_negatives: cfg.sliding.clone(),
     };
     Ok((threshold, card))
 }

@@ -412,10 +412,12 @@ fn ordinary(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         &cfg,
         adj,
         pick(rng, [15.0, 60.0]),
-        ego_v + pick(rng, [0.0, 4.0]),
+        ego_v + pick(rng, space.ordinary_dv),
     );
     let kind = rng.gen_range(0..3);
     match kind {
+        // A slower vehicle (never in the recipe) stays in its lane half the time: overtaken.
+        0 if adv0.v < ego_v && rng.gen_bool(0.5) => {}
         0 => from(&cfg, &mut adv, t0, Some(2 * ego_lane), None),
         1 => {
             adv0.x = pick(rng, [-60.0, -25.0]);
@@ -633,6 +635,48 @@ mod tests {
         }
         assert!(space.invalid().is_none());
         space.leader_share = 1.5;
+        assert!(space.invalid().is_some());
+    }
+
+    #[test]
+    fn ordinary_dv_below_zero_gives_slower_vehicles_that_are_overtaken_or_followed() {
+        // The recipe's range: the adjacent-lane vehicle is never slower than the ego.
+        let mut space = BehaviourSpace::default();
+        // Slower and ahead at the start (the ego's own lane change has a slower one behind).
+        let slower = |log: &FamilyLog| {
+            let (ego, adv) = (log.frame.track(0).unwrap(), log.frame.track(1).unwrap());
+            adv.vx[0] < ego.vx[0] - 0.5 && adv.x[0] > ego.x[0]
+        };
+        let recipe: Vec<FamilyLog> = (0..12)
+            .filter_map(|seed| simulate_family(Family::Ordinary, seed, &space))
+            .collect();
+        let stop_and_go = |log: &FamilyLog| {
+            let (ego, adv) = (log.frame.track(0).unwrap(), log.frame.track(1).unwrap());
+            (adv.y[0] - ego.y[0]).abs() < 0.5
+        };
+        assert!(!recipe.iter().any(|l| slower(l) && !stop_and_go(l)));
+        space.ordinary_dv = [-6.0, -2.0];
+        assert!(space.invalid().is_none());
+        let (mut overtaken, mut followed) = (0, 0);
+        for seed in 0..36 {
+            let Some(log) = simulate_family(Family::Ordinary, seed, &space) else {
+                continue;
+            };
+            assert!(log.collision_t.is_none() && log.min_gap > 1.5, "{seed}");
+            let (ego, adv) = (log.frame.track(0).unwrap(), log.frame.track(1).unwrap());
+            let n = ego.x.len() - 1;
+            if !slower(&log) || stop_and_go(&log) || (ego.y[n] - ego.y[0]).abs() > 2.5 {
+                continue; // stop-and-go or the ego's own lane change
+            }
+            let adv_dy = (adv.y[n] - adv.y[0]).abs();
+            overtaken += (adv_dy < 0.5 && ego.x[n] > adv.x[n]) as usize;
+            followed += (adv_dy > 2.5 && ego.x[n] < adv.x[n]) as usize;
+        }
+        assert!(
+            overtaken >= 2 && followed >= 2,
+            "overtaken {overtaken}, followed {followed}"
+        );
+        space.ordinary_dv = [2.0, 1.0];
         assert!(space.invalid().is_some());
     }
 }

@@ -37,6 +37,11 @@ pub struct BehaviourSpace {
     /// validation logs: about half the false alerts at equal thresholds, a little less recall
     /// (README, "Seeds matter"); not adopted.
     pub leader_share: f64,
+    /// Speed of ordinary traffic's adjacent-lane vehicle ahead minus the ego's, m/s (the
+    /// recipe: 0..4, always pulling away). A draw below 0 is a slower vehicle the ego closes
+    /// on: half of those change into the ego's lane ahead of it (which then follows), the other
+    /// half stay in their lane and are overtaken, as in SUMO's traffic.
+    pub ordinary_dv: [f64; 2],
     /// Ego speed in free-flowing traffic, m/s.
     pub ego_speed: [f64; 2],
     /// Ego speed in congestion (stop-and-go following, slow rear-ends), m/s.
@@ -91,6 +96,7 @@ impl Default for BehaviourSpace {
             scale: 4.0,
             lateral_safe_scale: 0.0,
             leader_share: 0.0,
+            ordinary_dv: [0.0, 4.0],
             ego_speed: [5.0, 38.0],
             congestion_speed: [0.5, 12.0],
             congestion_share: 0.25,
@@ -161,6 +167,12 @@ impl BehaviourSpace {
         }
         if !(self.scale >= 0.0 && self.lateral_safe_scale >= 0.0) {
             return Some("behaviour.scale and lateral_safe_scale must be >= 0".into());
+        }
+        let dv = self.ordinary_dv;
+        if !(dv[0].is_finite() && dv[1].is_finite() && dv[0] <= dv[1] && dv[0] >= -30.0) {
+            return Some(format!(
+                "behaviour.ordinary_dv = {dv:?} must be low <= high, low >= -30 m/s"
+            ));
         }
         if !(0.0..=1.0).contains(&self.leader_share) {
             return Some("behaviour.leader_share must be in 0..=1".into());

@@ -159,6 +159,23 @@ fn bad_flags_are_named() {
         &["--family", "dtw-svm", "--threshold-folds", "3"],
         "--threshold-folds is a forest setting",
     );
+    fails_with(
+        &["--ablate", "room_up"],
+        "no per-step feature is called \"room_up\"",
+    );
+    fails_with(&["--ablate", "ttc,ttc"], "names \"ttc\" twice");
+    fails_with(
+        &["--family", "dtw-svm", "--ablate", "ttc"],
+        "--ablate is a forest setting",
+    );
+    fails_with(
+        &["--sliding-negatives", "0"],
+        "--sliding-negatives must be a positive number of seconds",
+    );
+    fails_with(
+        &["--family", "dtw-svm", "--sliding-negatives", "1"],
+        "--sliding-negatives is a forest setting",
+    );
 }
 
 fn copy_data(to: &Path) {
@@ -295,4 +312,100 @@ fn threshold_folds_sets_the_threshold_on_every_train_and_calibration_negative() 
     );
     assert!(t.calibration_false_alert_rate <= 0.05, "{t:?}");
     assert!(t.value > 0.0 && t.value < 1.0, "{t:?}");
+}
+
+#[test]
+fn ablated_features_are_never_used_and_the_card_says_so() {
+    let work = tempfile::tempdir().unwrap();
+    let full = work.path().join("full.mlcp");
+    let o = train(&full, &["--trees", "10"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Ablate the feature the full model splits on most, and one it may not use at all.
+    let top = Mlcp::load(&full).unwrap().card().top_features[0]
+        .feature
+        .clone();
+    assert!(Mlcp::load(&full).unwrap().card().top_features[0].splits > 0);
+    let out = work.path().join("ablated.mlcp");
+    let o = train(
+        &out,
+        &["--trees", "10", "--ablate", &format!("{top}, room_left")],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let model = Mlcp::load(&out).unwrap();
+    let card = model.card().clone();
+    let mut want = vec![top.clone(), "room_left".to_string()];
+    let order = |n: &String| {
+        mlcp_audit::features::STEP_FEATURES
+            .iter()
+            .position(|f| f == n)
+            .unwrap()
+    };
+    want.sort_by_key(order);
+    assert_eq!(card.ablated_features, want);
+    assert!(
+        card.command
+            .ends_with(&format!(" --ablate {top},room_left")),
+        "{}",
+        card.command
+    );
+    for f in &card.top_features {
+        assert!(!want.contains(&f.feature) || f.splits == 0, "{f:?}");
+    }
+    let md = std::fs::read_to_string(work.path().join("ablated.card.md")).unwrap();
+    assert!(md.contains("Ablated: "), "{md}");
+    // Scores do not depend on the ablated columns, whatever their values.
+    let spec = model.spec().clone();
+    let per = spec.step_features.len();
+    let cols: Vec<usize> = want.iter().map(order).collect();
+    let nf = spec.n_features();
+    let f = Mlcp::load(&full).unwrap();
+    let mut differs = false;
+    for r in 0..50u32 {
+        let row: Vec<f64> = (0..nf)
+            .map(|i| ((i as f64 * 0.37 + f64::from(r) * 1.91).sin()) * 20.0)
+            .collect();
+        let mut moved = row.clone();
+        for k in 0..spec.n_steps() {
+            for &j in &cols {
+                moved[k * per + j] += 50.0 * f64::from(r + 1);
+            }
+        }
+        assert_eq!(model.score(&row), model.score(&moved), "row {r}");
+        // The same move changes the full model's scores somewhere (it uses `top`).
+        differs |= f.score(&row) != f.score(&moved);
+    }
+    assert!(differs, "the full model should depend on {top}");
+}
+
+#[test]
+fn sliding_negatives_go_to_the_train_part_only_and_the_card_counts_them() {
+    let work = tempfile::tempdir().unwrap();
+    let plain = work.path().join("plain.mlcp");
+    let o = train(&plain, &["--trees", "10"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = work.path().join("sliding.mlcp");
+    let o = train(&out, &["--trees", "10", "--sliding-negatives", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = Mlcp::load(&plain).unwrap().card().clone();
+    let b = Mlcp::load(&out).unwrap().card().clone();
+    let sn = b.sliding_negatives.clone().expect("the card records them");
+    assert_eq!(sn.every_s, 1.0);
+    assert!(sn.windows > 0, "{sn:?}");
+    assert!(a.sliding_negatives.is_none());
+    // The same split; only the train part's negatives grow, by exactly that many.
+    assert_eq!(
+        b.split.windows["train"][0],
+        a.split.windows["train"][0] + sn.windows
+    );
+    assert_eq!(b.split.windows["train"][1], a.split.windows["train"][1]);
+    for part in ["calibration", "test"] {
+        assert_eq!(b.split.windows[part], a.split.windows[part], "{part}");
+    }
+    assert!(
+        b.command.ends_with(" --sliding-negatives 1"),
+        "{}",
+        b.command
+    );
+    let md = std::fs::read_to_string(work.path().join("sliding.card.md")).unwrap();
+    assert!(md.contains("Sliding negatives: "), "{md}");
 }
