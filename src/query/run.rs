@@ -9,10 +9,13 @@ use super::search::perturbation_counterfactual;
 use super::select::choose;
 use super::timeline::{actor_timeline, ego_timeline, is_nearby, RoadFrame, TimelineCtx};
 use super::{QueryError, QuerySettings};
+use crate::condition::{condition_frame, Conditioned};
 use crate::fault::{attribute_span, FaultVerdict, Party};
 use crate::features::Traffic;
 use crate::frame::{ActorTrack, TrajectoryFrame};
-use crate::scan::{scan_frame, EgoChoice, Event, EventKind, ScanSettings, WindowScorer};
+use crate::scan::{
+    scan_conditioned, EgoChoice, Event, EventKind, ScanError, ScanSettings, WindowScorer,
+};
 use rayon::prelude::*;
 
 /// How far past the window the cut reaches, for the counterfactuals (s).
@@ -61,12 +64,27 @@ pub fn query(
     let t = chosen.moment.t;
     let (w0, w1) = ((t - s.before_s).max(lo), (t + s.after_s).min(hi));
     let before = s.fault.lookback_s.max(timing.window_s + BASE_LEAD_S) + timing.window_s + 1.0;
-    let cut = frame.cut(Some(w0 - before), Some(w1 + CUT_AFTER_S), None)?;
     let settings = ScanSettings {
         ego: EgoChoice::Actor(chosen.ego_id),
         ..s.scan.clone()
     };
-    let scan = scan_frame(&cut, scorer, &settings, &s.fault)?;
+    settings.validate()?;
+    // Conditioned as `scan` conditions the whole log, then cut: the timeline's scores, gaps and
+    // fault windows are computed from the same smoothed tracks as the scan's windows (cutting
+    // first would smooth the cut's ends differently; not conditioning would score raw tracks).
+    // The cut reaches `road::CONTEXT_S` beyond the window on both sides, so the road frame
+    // built from it is the whole log's there.
+    let whole = condition_frame(frame, &settings.conditioning).map_err(ScanError::Condition)?;
+    let cut = Conditioned {
+        frame: whole.frame.cut(
+            Some(w0 - before - crate::road::CONTEXT_S),
+            Some(w1 + CUT_AFTER_S.max(crate::road::CONTEXT_S)),
+            None,
+        )?,
+        ..whole
+    };
+    let scan = scan_conditioned(&cut, scorer, &settings, &s.fault)?;
+    let cut = cut.frame;
     let threshold = s.scan.threshold.unwrap_or_else(|| scorer.threshold());
     let r = timing.step_s;
     let times: Vec<f64> = ((w0 / r - 1e-9).ceil() as i64..=(w1 / r + 1e-9).floor() as i64)

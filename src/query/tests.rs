@@ -188,3 +188,58 @@ fn next_lane_car_on_a_curve_stays_in_its_lane_band() {
         }
     }
 }
+
+/// The timeline's scores are the scan's: the query conditions the whole log as `scan` does
+/// before it cuts the window (it once scored the raw tracks, which differ from the smoothed ones
+/// under tracker noise), so each alert's windows in the timeline start and end where the scan's
+/// alert does, and its peak has the scan's score.
+#[test]
+fn timeline_scores_are_the_scans_scores_under_tracker_noise() {
+    let noise = crate::condition::noise::TrackerNoise {
+        sigma_pos_m: 0.3,
+        sigma_vel_mps: 0.6,
+        drop_fraction: 0.0,
+        ..Default::default()
+    };
+    let rule = TtcRule::default();
+    let mut checked = 0;
+    for seed in 1..=4 {
+        let f = crate::condition::noise::degrade(&two_collisions(), &noise, seed).unwrap();
+        let s = settings(Selection::Event(1));
+        let scan = scan_frame(&f, &rule, &s.scan, &s.fault).unwrap();
+        for (i, e) in scan.events.iter().enumerate() {
+            if e.kind != EventKind::Alert {
+                continue;
+            }
+            let r = query(&f, "noisy", &rule, &settings(Selection::Event(i + 1))).unwrap();
+            let a = r.actors.iter().find(|a| a.actor_id == e.other_id).unwrap();
+            let alerting: Vec<f64> = a
+                .rows
+                .iter()
+                .filter(|row| row.alert)
+                .map(|row| row.t)
+                .collect();
+            let what = format!(
+                "seed {seed}, event {}: {e:?}, timeline alerts {alerting:?}",
+                i + 1
+            );
+            assert!(
+                alerting.iter().any(|t| (t - e.start_t).abs() < 1e-9),
+                "{what}"
+            );
+            assert!(
+                !alerting
+                    .iter()
+                    .any(|&t| t < e.start_t - 1e-9 && t > e.start_t - 1.0),
+                "{what}"
+            );
+            let peak = a
+                .rows
+                .iter()
+                .find(|row| (row.t - e.peak_t.unwrap()).abs() < 1e-9);
+            assert_eq!(peak.and_then(|row| row.score), e.peak_score, "{what}");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4, "{checked} alerts checked");
+}

@@ -13,6 +13,11 @@ const KAPPA_BASE_S: f64 = 0.5;
 const MEDIAN_HALF_S: f64 = 5.0;
 /// Half-window of the heading and offset corrections (s).
 const MEAN_HALF_S: f64 = 30.0;
+/// How far in time the path around a moment shapes the reference line there (s): the
+/// corrections' half-window plus the median's and the curvature baseline's. A cut of the log
+/// that reaches this far beyond a span gives that span the whole log's road frame, up to the
+/// rounding of where the integration starts.
+pub const CONTEXT_S: f64 = MEAN_HALF_S + MEDIAN_HALF_S + KAPPA_BASE_S;
 /// Vertices closer than this merge (m).
 const MIN_SPACING: f64 = 0.5;
 

@@ -34,6 +34,7 @@ pub mod headway;
 mod lanes;
 mod search;
 
+pub use build::CONTEXT_S;
 pub use lanes::{estimate_lane_width, lane_width_from_tracks, LaneWidthSource};
 
 use crate::frame::{ActorTrack, Sample};
