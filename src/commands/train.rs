@@ -87,9 +87,11 @@ pub struct TrainArgs {
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     pub ablate: Vec<String>,
     /// Forest only: add to the train part, from every path without a collision, negative
-    /// windows ending every S seconds over the whole path (the ego with the adversary and with
-    /// the third vehicle, wherever `scan` would score them), not only the one at the path's
-    /// reference time. Calibration and test keep one window per path.
+    /// windows ending every S seconds (a whole number of --step) over the whole path (the ego
+    /// with the adversary and with the third vehicle, wherever `scan` would score them), not
+    /// only the one at the path's reference time. Calibration and test keep one window per
+    /// path; with --threshold-folds the out-of-fold pool includes them (it holds every
+    /// negative of the train and calibration parts). Not with --drop-late-avoiders.
     #[arg(long, value_name = "S")]
     pub sliding_negatives: Option<f64>,
 }
@@ -233,6 +235,15 @@ fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
         Some(sv) if !(sv.is_finite() && sv > 0.0) => {
             anyhow::bail!("--sliding-negatives must be a positive number of seconds, got {sv}")
         }
+        Some(sv) if ((sv / args.step).round() * args.step - sv).abs() > 1e-9 || sv < args.step => {
+            anyhow::bail!(
+                "--sliding-negatives {sv} must be a whole number of window steps (--step {})",
+                args.step
+            )
+        }
+        Some(_) if args.drop_late_avoiders => anyhow::bail!(
+            "--sliding-negatives cannot be combined with --drop-late-avoiders: the sliding windows of a late avoider's path would put back the windows that flag leaves out"
+        ),
         _ => {}
     }
     if !args.ablate.is_empty() && args.family != Family::Forest {

@@ -95,8 +95,15 @@ pub fn train_model(
     };
     let (threshold, mut card) = calibrate_and_card(cfg, paths, set, parts, &test.y, fitted)?;
     if let Some(k) = cfg.threshold_folds {
+        let pool = match &cfg.sliding {
+            Some(sn) => format!(
+                " (the train part's {} sliding negatives included)",
+                sn.windows
+            ),
+            None => String::new(),
+        };
         card.threshold.method = format!(
-            "cross-conformal: the ⌈(n+1)(1-α)⌉-th smallest vote share of the n negatives of the train and calibration parts, each scored by a forest fitted without its batch's fold ({k} batch-grouped folds)"
+            "cross-conformal: the ⌈(n+1)(1-α)⌉-th smallest vote share of the n negatives of the train and calibration parts{pool}, each scored by a forest fitted without its batch's fold ({k} batch-grouped folds)"
         );
     }
     Mlcp::new(cfg.spec.clone(), forest, threshold, card)

@@ -75,13 +75,19 @@ pub fn query(
     // The cut reaches `road::CONTEXT_S` beyond the window on both sides, so the road frame
     // built from it is the whole log's there.
     let whole = condition_frame(frame, &settings.conditioning).map_err(ScanError::Condition)?;
+    let cut_frame = whole.frame.cut(
+        Some(w0 - before - crate::road::CONTEXT_S),
+        Some(w1 + CUT_AFTER_S.max(crate::road::CONTEXT_S)),
+        None,
+    )?;
     let cut = Conditioned {
-        frame: whole.frame.cut(
-            Some(w0 - before - crate::road::CONTEXT_S),
-            Some(w1 + CUT_AFTER_S.max(crate::road::CONTEXT_S)),
-            None,
-        )?,
-        ..whole
+        n_gaps: cut_frame
+            .tracks()
+            .iter()
+            .map(|t| t.n_gaps(whole.max_gap_s))
+            .sum(),
+        frame: cut_frame,
+        max_gap_s: whole.max_gap_s,
     };
     let scan = scan_conditioned(&cut, scorer, &settings, &s.fault)?;
     let cut = cut.frame;

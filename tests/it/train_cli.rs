@@ -176,6 +176,14 @@ fn bad_flags_are_named() {
         &["--family", "dtw-svm", "--sliding-negatives", "1"],
         "--sliding-negatives is a forest setting",
     );
+    fails_with(
+        &["--sliding-negatives", "0.3"],
+        "must be a whole number of window steps",
+    );
+    fails_with(
+        &["--sliding-negatives", "1", "--drop-late-avoiders"],
+        "cannot be combined with --drop-late-avoiders",
+    );
 }
 
 fn copy_data(to: &Path) {
@@ -389,6 +397,11 @@ fn sliding_negatives_go_to_the_train_part_only_and_the_card_counts_them() {
     let a = Mlcp::load(&plain).unwrap().card().clone();
     let b = Mlcp::load(&out).unwrap().card().clone();
     let sn = b.sliding_negatives.clone().expect("the card records them");
+    assert!(
+        !b.threshold.method.contains("sliding"),
+        "{}",
+        b.threshold.method
+    );
     assert_eq!(sn.every_s, 1.0);
     assert!(sn.windows > 0, "{sn:?}");
     assert!(a.sliding_negatives.is_none());
@@ -408,4 +421,24 @@ fn sliding_negatives_go_to_the_train_part_only_and_the_card_counts_them() {
     );
     let md = std::fs::read_to_string(work.path().join("sliding.card.md")).unwrap();
     assert!(md.contains("Sliding negatives: "), "{md}");
+    // With a cross-conformal threshold the out-of-fold pool holds them, and the card says so.
+    let folds = work.path().join("folds.mlcp");
+    let args = [
+        "--trees",
+        "10",
+        "--sliding-negatives",
+        "1",
+        "--threshold-folds",
+        "3",
+    ];
+    let o = train(&folds, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let c = Mlcp::load(&folds).unwrap().card().clone();
+    let pool = format!("the train part's {} sliding negatives included", sn.windows);
+    assert!(c.threshold.method.contains(&pool), "{}", c.threshold.method);
+    let negatives = |part: &str| c.split.windows[part][0];
+    assert_eq!(
+        c.threshold.n_calibration_negatives,
+        negatives("train") + negatives("calibration")
+    );
 }
