@@ -422,7 +422,7 @@ fn window_inside(
 }
 
 /// The independent adversary's actor id in generated frames (the third vehicle).
-pub const INDEPENDENT_ID: u64 = 2;
+pub const INDEPENDENT_ID: u64 = crate::sim::world::INDEPENDENT;
 
 /// Extra negative windows for `train --sliding-negatives S`: from every path labelled 0 (nothing
 /// collides in it), windows ending every `every_s` seconds (on the `R` grid) over the whole

@@ -49,6 +49,13 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Trains with `extra` (as [`train`]), requires success and returns the model.
+fn trained(out: &Path, extra: &[&str]) -> Mlcp {
+    let o = train(out, extra);
+    assert!(o.status.success(), "{}", stderr(&o));
+    Mlcp::load(out).expect("model loads")
+}
+
 #[test]
 fn trains_a_model_with_card_and_reproduces_it_exactly() {
     let work = tempfile::tempdir().unwrap();
@@ -326,20 +333,15 @@ fn threshold_folds_sets_the_threshold_on_every_train_and_calibration_negative() 
 fn ablated_features_are_never_used_and_the_card_says_so() {
     let work = tempfile::tempdir().unwrap();
     let full = work.path().join("full.mlcp");
-    let o = train(&full, &["--trees", "10"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let f = trained(&full, &["--trees", "10"]);
     // Ablate the feature the full model splits on most, and one it may not use at all.
-    let top = Mlcp::load(&full).unwrap().card().top_features[0]
-        .feature
-        .clone();
-    assert!(Mlcp::load(&full).unwrap().card().top_features[0].splits > 0);
+    let top = f.card().top_features[0].feature.clone();
+    assert!(f.card().top_features[0].splits > 0);
     let out = work.path().join("ablated.mlcp");
-    let o = train(
+    let model = trained(
         &out,
         &["--trees", "10", "--ablate", &format!("{top}, room_left")],
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let model = Mlcp::load(&out).unwrap();
     let card = model.card().clone();
     let mut want = vec![top.clone(), "room_left".to_string()];
     let order = |n: &String| {
@@ -366,7 +368,6 @@ fn ablated_features_are_never_used_and_the_card_says_so() {
     let per = spec.step_features.len();
     let cols: Vec<usize> = want.iter().map(order).collect();
     let nf = spec.n_features();
-    let f = Mlcp::load(&full).unwrap();
     let mut differs = false;
     for r in 0..50u32 {
         let row: Vec<f64> = (0..nf)
@@ -389,13 +390,11 @@ fn ablated_features_are_never_used_and_the_card_says_so() {
 fn sliding_negatives_go_to_the_train_part_only_and_the_card_counts_them() {
     let work = tempfile::tempdir().unwrap();
     let plain = work.path().join("plain.mlcp");
-    let o = train(&plain, &["--trees", "10"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let a = trained(&plain, &["--trees", "10"]).card().clone();
     let out = work.path().join("sliding.mlcp");
-    let o = train(&out, &["--trees", "10", "--sliding-negatives", "1"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let a = Mlcp::load(&plain).unwrap().card().clone();
-    let b = Mlcp::load(&out).unwrap().card().clone();
+    let b = trained(&out, &["--trees", "10", "--sliding-negatives", "1"])
+        .card()
+        .clone();
     let sn = b.sliding_negatives.clone().expect("the card records them");
     assert!(
         !b.threshold.method.contains("sliding"),
@@ -431,9 +430,7 @@ fn sliding_negatives_go_to_the_train_part_only_and_the_card_counts_them() {
         "--threshold-folds",
         "3",
     ];
-    let o = train(&folds, &args);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let c = Mlcp::load(&folds).unwrap().card().clone();
+    let c = trained(&folds, &args).card().clone();
     let pool = format!("the train part's {} sliding negatives included", sn.windows);
     assert!(c.threshold.method.contains(&pool), "{}", c.threshold.method);
     let negatives = |part: &str| c.split.windows[part][0];
