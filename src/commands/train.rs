@@ -4,7 +4,9 @@
 use super::{Ctx, Outcome};
 use crate::features::{FeatureSpec, STEP_FEATURES};
 use crate::mlcp::card::SlidingNegatives;
-use crate::mlcp::data::{build_windows, data_hash, read_paths, sliding_negatives};
+use crate::mlcp::data::{
+    add_to_train_part, build_windows, data_hash, read_paths, sliding_negatives,
+};
 use crate::mlcp::seq_training::{train_family, Family};
 use crate::mlcp::split::Part;
 use crate::mlcp::training::{split_windows, TrainConfig, DEFAULT_FRACTIONS};
@@ -341,24 +343,14 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
             pb.finish_and_clear();
             extra.ablate(&ablated, STEP_FEATURES.len());
             // Only the batches of the train part: calibration and test keep one window per path.
-            let batch = |pi: usize| paths[pi].batch_id;
-            let train_batches: std::collections::BTreeSet<u64> = (0..set.len())
-                .filter(|&i| parts[i] == Part::Train)
-                .map(|i| batch(set.path_index[i]))
-                .collect();
-            let extra = extra.subset(|i| train_batches.contains(&batch(extra.path_index[i])));
+            let (all, p, kept) = add_to_train_part(set, &parts, &extra, &paths);
             ctx.note(format!(
-                "{} sliding negative windows (every {every} s) added to the train part",
-                extra.len()
+                "{kept} sliding negative windows (every {every} s) added to the train part"
             ));
             sliding = Some(SlidingNegatives {
                 every_s: every,
-                windows: extra.len(),
+                windows: kept,
             });
-            let mut all = set.clone();
-            all.append(&extra);
-            let mut p = parts;
-            p.extend(std::iter::repeat_n(Part::Train, extra.len()));
             with_sliding = all;
             (&with_sliding, p)
         }

@@ -4,6 +4,7 @@
 //! ([`crate::condition::condition_frame`], the defaults), exactly as `scan` does, and a window
 //! is read from the gap-free segment that holds its end.
 
+use super::split::Part;
 use crate::condition::{condition_frame, ConditionConfig};
 use crate::features::{window_features, FeatureSpec, Traffic, WindowError};
 use crate::frame::TrajectoryFrame;
@@ -421,6 +422,29 @@ fn window_inside(
     }
 }
 
+/// `set` (split into `parts`) with the rows of `extra` whose paths' batches are in the train
+/// part appended, as train rows; the others are dropped, so calibration and test keep one
+/// window per path and no batch straddles parts. Returns the joined set, its parts and how many
+/// extra rows were kept. `path_index` of both sets points into `paths`.
+pub fn add_to_train_part(
+    set: &WindowSet,
+    parts: &[Part],
+    extra: &WindowSet,
+    paths: &[PathMeta],
+) -> (WindowSet, Vec<Part>, usize) {
+    let batch = |pi: usize| paths[pi].batch_id;
+    let train: std::collections::BTreeSet<u64> = (0..set.len())
+        .filter(|&i| parts[i] == Part::Train)
+        .map(|i| batch(set.path_index[i]))
+        .collect();
+    let extra = extra.subset(|i| train.contains(&batch(extra.path_index[i])));
+    let mut all = set.clone();
+    all.append(&extra);
+    let mut p = parts.to_vec();
+    p.extend(std::iter::repeat_n(Part::Train, extra.len()));
+    (all, p, extra.len())
+}
+
 /// The independent adversary's actor id in generated frames (the third vehicle).
 pub const INDEPENDENT_ID: u64 = crate::sim::world::INDEPENDENT;
 
@@ -572,6 +596,49 @@ mod tests {
         };
         let one = rows(&every_1);
         assert!(rows(&every_2).iter().all(|r| one.contains(r)));
+    }
+
+    #[test]
+    fn sliding_rows_join_the_train_part_only_and_only_from_its_batches() {
+        let dir = tempfile::tempdir().unwrap();
+        crate::mlcp::synthetic::write_dataset(dir.path(), 6, 2, 5).unwrap();
+        let paths = read_paths(dir.path()).unwrap();
+        let spec = FeatureSpec::default();
+        let set = &build_windows(dir.path(), &paths, &spec, &[1.0], &|| {}).unwrap()[0];
+        let parts = crate::mlcp::training::split_windows(
+            &paths,
+            set,
+            crate::mlcp::training::DEFAULT_FRACTIONS,
+            1,
+        );
+        assert!(Part::ALL.iter().all(|p| parts.contains(p)), "{parts:?}");
+        let extra = sliding_negatives(dir.path(), &paths, &spec, 1.0, &|| {}).unwrap();
+        let (all, p, kept) = add_to_train_part(set, &parts, &extra, &paths);
+        let part_of_batch = |b: u64| {
+            (0..set.len())
+                .find(|&i| paths[set.path_index[i]].batch_id == b)
+                .map(|i| parts[i])
+        };
+        // The extra rows of train batches, and no others, are appended as train rows.
+        let want = (0..extra.len())
+            .filter(|&i| part_of_batch(paths[extra.path_index[i]].batch_id) == Some(Part::Train))
+            .count();
+        assert!(
+            kept > 0 && kept == want && kept < extra.len(),
+            "{kept} {want}"
+        );
+        assert_eq!((all.len(), p.len()), (set.len() + kept, set.len() + kept));
+        assert_eq!(&p[..set.len()], &parts[..]);
+        assert_eq!(all.x[..set.x.len()], set.x[..]);
+        for i in set.len()..all.len() {
+            let b = paths[all.path_index[i]].batch_id;
+            assert_eq!((p[i], part_of_batch(b)), (Part::Train, Some(Part::Train)));
+        }
+        // Calibration and test still have exactly the one window per path they had.
+        for q in [Part::Calibration, Part::Test] {
+            let n = |ps: &[Part]| ps.iter().filter(|&&x| x == q).count();
+            assert_eq!(n(&p), n(&parts));
+        }
     }
 
     #[test]
