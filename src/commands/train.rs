@@ -3,9 +3,9 @@
 
 use super::{Ctx, Outcome};
 use crate::features::{FeatureSpec, STEP_FEATURES};
-use crate::mlcp::card::SlidingNegatives;
+use crate::mlcp::card::{SlidingNegatives, SlidingPositives};
 use crate::mlcp::data::{
-    add_to_train_part, build_windows, data_hash, read_paths, sliding_negatives,
+    add_to_train_part, build_windows, data_hash, read_paths, sliding_negatives, WindowSet,
 };
 use crate::mlcp::seq_training::{train_family, Family};
 use crate::mlcp::split::Part;
@@ -96,6 +96,13 @@ pub struct TrainArgs {
     /// negative of the train and calibration parts). Not with --drop-late-avoiders.
     #[arg(long, value_name = "S")]
     pub sliding_negatives: Option<f64>,
+    /// Forest only: add to the train part, from every path with a collision, the positive
+    /// windows ending X + R, X + 2R, … up to X + H seconds before contact (H a whole number of
+    /// --step; X = --lead, R = --step), not only the one ending X before it: the collision is
+    /// then X to X + H seconds after the window's end. Calibration and test keep one window per
+    /// path at X, so the card's metrics and threshold mean what they mean without the flag.
+    #[arg(long, value_name = "H")]
+    pub sliding_positives: Option<f64>,
 }
 
 /// Hyperparameters a `--config` TOML file may set.
@@ -174,6 +181,9 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     if let Some(sv) = args.sliding_negatives {
         c.push_str(&format!(" --sliding-negatives {sv}"));
     }
+    if let Some(h) = args.sliding_positives {
+        c.push_str(&format!(" --sliding-positives {h}"));
+    }
     if !args.ablate.is_empty() {
         let names: Vec<&str> = args.ablate.iter().map(|n| n.trim()).collect();
         c.push_str(&format!(" --ablate {}", names.join(",")));
@@ -206,7 +216,8 @@ pub fn ablate_columns(names: &[String]) -> anyhow::Result<Vec<usize>> {
 }
 
 /// `--lstm-hidden` / `--lstm-epochs` go with `--family lstm` only and are at least 1;
-/// `--threshold-folds` goes with the forest only and is at least 2.
+/// `--threshold-folds` goes with the forest only and is at least 2; `--sliding-negatives` and
+/// `--sliding-positives` go with the forest only and are positive whole numbers of `--step`.
 fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
     for (flag, v) in [
         ("--lstm-hidden", args.lstm_hidden),
@@ -229,24 +240,31 @@ fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
         Some(k) if k < 2 => anyhow::bail!("--threshold-folds must be at least 2, got {k}"),
         _ => {}
     }
-    match args.sliding_negatives {
-        Some(_) if args.family != Family::Forest => anyhow::bail!(
-            "--sliding-negatives is a forest setting (not --family {})",
-            args.family.as_str()
-        ),
-        Some(sv) if !(sv.is_finite() && sv > 0.0) => {
-            anyhow::bail!("--sliding-negatives must be a positive number of seconds, got {sv}")
+    for (flag, v) in [
+        ("--sliding-negatives", args.sliding_negatives),
+        ("--sliding-positives", args.sliding_positives),
+    ] {
+        match v {
+            Some(_) if args.family != Family::Forest => anyhow::bail!(
+                "{flag} is a forest setting (not --family {})",
+                args.family.as_str()
+            ),
+            Some(s) if !(s.is_finite() && s > 0.0) => {
+                anyhow::bail!("{flag} must be a positive number of seconds, got {s}")
+            }
+            Some(s) if ((s / args.step).round() * args.step - s).abs() > 1e-9 || s < args.step => {
+                anyhow::bail!(
+                    "{flag} {s} must be a whole number of window steps (--step {})",
+                    args.step
+                )
+            }
+            _ => {}
         }
-        Some(sv) if ((sv / args.step).round() * args.step - sv).abs() > 1e-9 || sv < args.step => {
-            anyhow::bail!(
-                "--sliding-negatives {sv} must be a whole number of window steps (--step {})",
-                args.step
-            )
-        }
-        Some(_) if args.drop_late_avoiders => anyhow::bail!(
+    }
+    if args.sliding_negatives.is_some() && args.drop_late_avoiders {
+        anyhow::bail!(
             "--sliding-negatives cannot be combined with --drop-late-avoiders: the sliding windows of a late avoider's path would put back the windows that flag leaves out"
-        ),
-        _ => {}
+        );
     }
     if !args.ablate.is_empty() && args.family != Family::Forest {
         anyhow::bail!(
@@ -356,6 +374,39 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
         }
         None => (set, parts),
     };
+    let with_positives;
+    let mut sliding_pos = None;
+    let (set, parts) = match args.sliding_positives {
+        Some(h) => {
+            let n = (h / args.step).round() as usize;
+            let leads: Vec<f64> = (1..=n).map(|k| args.lead + k as f64 * args.step).collect();
+            let pb = ctx.progress(paths.len() as u64, "sliding positives");
+            let tick = || pb.inc(1);
+            let sets = build_windows(&args.data, &paths, &spec, &leads, &tick)?;
+            pb.finish_and_clear();
+            let mut extra = WindowSet {
+                lead_s: args.lead,
+                n_features: set.n_features,
+                ..Default::default()
+            };
+            for mut s in sets {
+                s.ablate(&ablated, STEP_FEATURES.len());
+                extra.append(&s.subset(|i| s.y[i] == 1));
+            }
+            let (all, p, kept) = add_to_train_part(set, &parts, &extra, &paths);
+            ctx.note(format!(
+                "{kept} sliding positive windows (ending up to {} s before contact) added to the train part",
+                args.lead + h
+            ));
+            sliding_pos = Some(SlidingPositives {
+                up_to_s: h,
+                windows: kept,
+            });
+            with_positives = all;
+            (&with_positives, p)
+        }
+        None => (set, parts),
+    };
     let name = args
         .out
         .file_stem()
@@ -378,6 +429,7 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
             .map(|&j| STEP_FEATURES[j].to_string())
             .collect(),
         sliding,
+        sliding_positives: sliding_pos,
         recipe: crate::mlcp::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {
             crate::mlcp::recipe::Recipe {
                 rebuild: crate::mlcp::recipe::REBUILD_COMMAND.into(),

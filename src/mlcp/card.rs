@@ -41,6 +41,19 @@ pub struct ModelCard {
     /// counted in the data and split tables.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sliding_negatives: Option<SlidingNegatives>,
+    /// Extra positive windows in the train part (`train --sliding-positives`); they are
+    /// counted in the data and split tables.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sliding_positives: Option<SlidingPositives>,
+}
+
+/// `train --sliding-positives H`: positive windows ending X + R … X + `up_to_s` seconds
+/// before contact on the paths with a collision, added to the train part.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SlidingPositives {
+    pub up_to_s: f64,
+    /// How many were added.
+    pub windows: usize,
 }
 
 /// `train --sliding-negatives S`: negative windows every `every_s` seconds over the paths
@@ -180,6 +193,13 @@ impl ModelCard {
                 s,
                 "Sliding negatives: {} windows ending every {} s over the paths without a collision (the ego with the adversary and with the third vehicle, where `scan` would score them) were added to the train part (`--sliding-negatives`); the tables below count them.\n",
                 sn.windows, sn.every_s
+            );
+        }
+        if let Some(sp) = &self.sliding_positives {
+            let _ = writeln!(
+                s,
+                "Sliding positives: {} windows of the paths with a collision, ending up to {} s before the window at X, in steps of R (`--sliding-positives`), were added to the train part; the tables below count them.\n",
+                sp.windows, sp.up_to_s
             );
         }
         if !self.ablated_features.is_empty() {

@@ -36,6 +36,8 @@ pub struct TrainConfig {
     pub ablated: Vec<String>,
     /// `train --sliding-negatives`: what was added to the train part.
     pub sliding: Option<super::card::SlidingNegatives>,
+    /// `train --sliding-positives`: what was added to the train part.
+    pub sliding_positives: Option<super::card::SlidingPositives>,
     /// The data's recipe, when it has wide families.
     pub recipe: Option<super::recipe::Recipe>,
 }
@@ -222,6 +224,7 @@ pub(crate) fn calibrate_and_card(
         top_features: fitted.top_features,
         ablated_features: cfg.ablated.clone(),
         sliding_negatives: cfg.sliding.clone(),
+        sliding_positives: cfg.sliding_positives.clone(),
     };
     Ok((threshold, card))
 }

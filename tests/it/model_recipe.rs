@@ -33,6 +33,51 @@ fn card_names_the_rebuild_script_and_its_generation_command() {
         script.contains(&format!("--alert-fpr {fpr}")),
         "script lacks alert-fpr {fpr}"
     );
+    // Every option the script passes to `train` is on the card's command with the same value,
+    // so the card records how the bundled model was trained (not only its data).
+    let card_cmd: Vec<&str> = c["command"].as_str().unwrap().split_whitespace().collect();
+    let train = train_options(&script);
+    assert!(
+        train.len() >= 5,
+        "no train options in the script: {train:?}"
+    );
+    for (flag, value) in &train {
+        if matches!(flag.as_str(), "--data" | "--out") {
+            continue;
+        }
+        let at = card_cmd
+            .iter()
+            .position(|t| t == flag)
+            .unwrap_or_else(|| panic!("the card's command lacks {flag}: {card_cmd:?}"));
+        if let Some(v) = value {
+            assert_eq!(card_cmd.get(at + 1), Some(&v.as_str()), "{flag}");
+        }
+    }
+}
+
+/// The `train` invocation's options in the rebuild script (continuation lines joined), as
+/// (flag, value) pairs; a flag followed by another flag has no value.
+fn train_options(script: &str) -> Vec<(String, Option<String>)> {
+    let joined = script.replace("\\\n", " ");
+    let line = joined
+        .lines()
+        .find(|l| l.contains("\" train "))
+        .expect("the script runs `train`");
+    let tokens: Vec<&str> = line.split_whitespace().collect();
+    let start = tokens.iter().position(|t| *t == "train").unwrap() + 1;
+    let mut out = Vec::new();
+    let mut i = start;
+    while i < tokens.len() {
+        let flag = tokens[i];
+        assert!(flag.starts_with("--"), "unexpected `{flag}` in `{line}`");
+        let value = tokens
+            .get(i + 1)
+            .filter(|v| !v.starts_with("--"))
+            .map(|v| v.to_string());
+        i += if value.is_some() { 2 } else { 1 };
+        out.push((flag.to_string(), value));
+    }
+    out
 }
 
 #[test]

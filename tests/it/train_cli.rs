@@ -191,6 +191,18 @@ fn bad_flags_are_named() {
         &["--sliding-negatives", "1", "--drop-late-avoiders"],
         "cannot be combined with --drop-late-avoiders",
     );
+    fails_with(
+        &["--sliding-positives", "0"],
+        "--sliding-positives must be a positive number of seconds",
+    );
+    fails_with(
+        &["--family", "dtw-svm", "--sliding-positives", "1"],
+        "--sliding-positives is a forest setting",
+    );
+    fails_with(
+        &["--sliding-positives", "0.5"],
+        "--sliding-positives 0.5 must be a whole number of window steps",
+    );
 }
 
 fn copy_data(to: &Path) {
@@ -438,4 +450,29 @@ fn sliding_negatives_go_to_the_train_part_only_and_the_card_counts_them() {
         c.threshold.n_calibration_negatives,
         negatives("train") + negatives("calibration")
     );
+    // Sliding positives: only the train part's positives grow, by the card's count, and the
+    // flag is in the card's command.
+    let pos = work.path().join("positives.mlcp");
+    let d = trained(&pos, &["--trees", "10", "--sliding-positives", "0.4"])
+        .card()
+        .clone();
+    let sp = d.sliding_positives.clone().expect("the card records them");
+    assert_eq!(sp.up_to_s, 0.4);
+    assert!(sp.windows > 0, "{sp:?}");
+    assert!(a.sliding_positives.is_none() && d.sliding_negatives.is_none());
+    assert_eq!(
+        d.split.windows["train"][1],
+        a.split.windows["train"][1] + sp.windows
+    );
+    assert_eq!(d.split.windows["train"][0], a.split.windows["train"][0]);
+    for part in ["calibration", "test"] {
+        assert_eq!(d.split.windows[part], a.split.windows[part], "{part}");
+    }
+    assert!(
+        d.command.ends_with(" --sliding-positives 0.4"),
+        "{}",
+        d.command
+    );
+    let md = std::fs::read_to_string(work.path().join("positives.card.md")).unwrap();
+    assert!(md.contains("Sliding positives: "), "{md}");
 }
