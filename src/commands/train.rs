@@ -5,7 +5,8 @@ use super::{Ctx, Outcome};
 use crate::features::{FeatureSpec, STEP_FEATURES};
 use crate::mlcp::card::{SlidingNegatives, SlidingPositives};
 use crate::mlcp::data::{
-    add_to_train_part, build_windows, data_hash, read_paths, sliding_negatives, WindowSet,
+    add_to_train_part, condition_paths, data_hash, read_paths, sliding_from, windows_from,
+    WindowSet,
 };
 use crate::mlcp::seq_training::{train_family, Family};
 use crate::mlcp::split::Part;
@@ -310,10 +311,12 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
     spec.validate().context("invalid --lead/--window/--step")?;
     let paths = read_paths(&args.data)?;
     ctx.note(format!("{} paths in {}", paths.len(), args.data.display()));
-    let pb = ctx.progress(paths.len() as u64, "windows");
+    // Each frame is read and conditioned once, for the windows and any sliding ones.
+    let pb = ctx.progress(paths.len() as u64, "reading and conditioning frames");
     let tick = || pb.inc(1);
-    let mut sets = build_windows(&args.data, &paths, &spec, &[args.lead], &tick)?;
+    let conditioned = condition_paths(&args.data, &paths, &tick)?;
     pb.finish_and_clear();
+    let mut sets = windows_from(&conditioned, &args.data, &paths, &spec, &[args.lead])?;
     sets[0].ablate(&ablated, STEP_FEATURES.len());
     let set = &sets[0];
     if set.is_empty() {
@@ -354,11 +357,7 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
     let mut sliding = None;
     let (set, parts) = match args.sliding_negatives {
         Some(every) => {
-            let negs = paths.iter().filter(|p| p.label == 0).count();
-            let pb = ctx.progress(negs as u64, "sliding negatives");
-            let tick = || pb.inc(1);
-            let mut extra = sliding_negatives(&args.data, &paths, &spec, every, &tick)?;
-            pb.finish_and_clear();
+            let mut extra = sliding_from(&conditioned, &args.data, &paths, &spec, every)?;
             extra.ablate(&ablated, STEP_FEATURES.len());
             // Only the batches of the train part: calibration and test keep one window per path.
             let (all, p, kept) = add_to_train_part(set, &parts, &extra, &paths);
@@ -380,10 +379,7 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
         Some(h) => {
             let n = (h / args.step).round() as usize;
             let leads: Vec<f64> = (1..=n).map(|k| args.lead + k as f64 * args.step).collect();
-            let pb = ctx.progress(paths.len() as u64, "sliding positives");
-            let tick = || pb.inc(1);
-            let sets = build_windows(&args.data, &paths, &spec, &leads, &tick)?;
-            pb.finish_and_clear();
+            let sets = windows_from(&conditioned, &args.data, &paths, &spec, &leads)?;
             let mut extra = WindowSet {
                 lead_s: args.lead,
                 n_features: set.n_features,
@@ -407,6 +403,7 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
         }
         None => (set, parts),
     };
+    drop(conditioned);
     let name = args
         .out
         .file_stem()

@@ -311,21 +311,51 @@ pub fn build_windows(
     leads: &[f64],
     on_path: &(dyn Fn() + Sync),
 ) -> Result<Vec<WindowSet>, DataError> {
-    let nf = spec.n_features();
+    let conditioned = condition_paths(dir, paths, on_path)?;
+    windows_from(&conditioned, dir, paths, spec, leads)
+}
+
+/// Every path's frame, read in order (sequentially: Polars runs its own thread pool; `on_path`
+/// is called once per path read) and then conditioned as `scan` conditions logs, in parallel.
+/// [`windows_from`] and [`sliding_from`] take the result, so a caller that needs both reads
+/// and conditions each frame once.
+pub fn condition_paths(
+    dir: &Path,
+    paths: &[PathMeta],
+    on_path: &(dyn Fn() + Sync),
+) -> Result<Vec<crate::condition::Conditioned>, DataError> {
     let mut frames = Vec::with_capacity(paths.len());
     for p in paths {
         frames.push(read_frame(&dir.join(&p.file))?);
         on_path();
     }
+    let cfg = ConditionConfig::default();
+    frames
+        .into_par_iter()
+        .zip(paths.par_iter())
+        .map(|(frame, p)| conditioned(&frame, &cfg, &dir.join(&p.file)))
+        .collect()
+}
+
+/// [`build_windows`] on frames already conditioned by [`condition_paths`] (one per path, in
+/// the same order); `dir` only names files in errors.
+pub fn windows_from(
+    conditioned: &[crate::condition::Conditioned],
+    dir: &Path,
+    paths: &[PathMeta],
+    spec: &FeatureSpec,
+    leads: &[f64],
+) -> Result<Vec<WindowSet>, DataError> {
+    let nf = spec.n_features();
+    debug_assert_eq!(conditioned.len(), paths.len());
     let per_path: Result<Vec<Vec<Option<Window>>>, DataError> = paths
         .par_iter()
-        .zip(frames.par_iter())
-        .map(|(p, frame)| {
+        .zip(conditioned.par_iter())
+        .map(|(p, c)| {
             let path = dir.join(&p.file);
             let cfg = ConditionConfig::default();
-            let c = conditioned(frame, &cfg, &path)?;
-            let ego = actor(&c, EGO_ID, "ego", &path)?;
-            let other = actor(&c, ADVERSARY_ID, "adversary", &path)?;
+            let ego = actor(c, EGO_ID, "ego", &path)?;
+            let other = actor(c, ADVERSARY_ID, "adversary", &path)?;
             // The road frame of the ego's whole (conditioned) path, as the scanner builds it.
             let road = RoadFrame::from_track(&ego, DEFAULT_LANE_WIDTH);
             let (ego_segs, other_segs) =
@@ -464,23 +494,31 @@ pub fn sliding_negatives(
     every_s: f64,
     on_path: &(dyn Fn() + Sync),
 ) -> Result<WindowSet, DataError> {
+    let conditioned = condition_paths(dir, paths, on_path)?;
+    sliding_from(&conditioned, dir, paths, spec, every_s)
+}
+
+/// [`sliding_negatives`] on frames already conditioned by [`condition_paths`] (one per path,
+/// in the same order); `dir` only names files in errors.
+pub fn sliding_from(
+    conditioned: &[crate::condition::Conditioned],
+    dir: &Path,
+    paths: &[PathMeta],
+    spec: &FeatureSpec,
+    every_s: f64,
+) -> Result<WindowSet, DataError> {
     let nf = spec.n_features();
     let stride = (every_s / spec.step_s).round().max(1.0);
     let settings = crate::scan::ScanSettings::default();
+    debug_assert_eq!(conditioned.len(), paths.len());
     let negatives: Vec<usize> = (0..paths.len()).filter(|&i| paths[i].label == 0).collect();
-    let mut frames = Vec::with_capacity(negatives.len());
-    for &i in &negatives {
-        frames.push(read_frame(&dir.join(&paths[i].file))?);
-        on_path();
-    }
     let per_path: Result<Vec<Vec<f64>>, DataError> = negatives
         .par_iter()
-        .zip(frames.par_iter())
-        .map(|(&pi, frame)| {
+        .map(|&pi| {
             let path = dir.join(&paths[pi].file);
             let cfg = ConditionConfig::default();
-            let c = conditioned(frame, &cfg, &path)?;
-            let ego = actor(&c, EGO_ID, "ego", &path)?;
+            let c = &conditioned[pi];
+            let ego = actor(c, EGO_ID, "ego", &path)?;
             let road = RoadFrame::from_track(&ego, DEFAULT_LANE_WIDTH);
             let ego_segs = ego.segments(cfg.max_gap_s);
             let tracks = c.frame.tracks();
