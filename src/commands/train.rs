@@ -5,7 +5,7 @@ use super::{Ctx, Outcome};
 use crate::features::{FeatureSpec, STEP_FEATURES};
 use crate::mlcp::card::{SlidingNegatives, SlidingPositives};
 use crate::mlcp::data::{
-    add_to_train_part, condition_paths, data_hash, read_paths, sliding_from, windows_from,
+    add_to_train_part, condition_paths, data_hash, read_paths, sliding_negatives, windows_from,
     WindowSet,
 };
 use crate::mlcp::seq_training::{train_family, Family};
@@ -357,7 +357,7 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
     let mut sliding = None;
     let (set, parts) = match args.sliding_negatives {
         Some(every) => {
-            let mut extra = sliding_from(&conditioned, &args.data, &paths, &spec, every)?;
+            let mut extra = sliding_negatives(&conditioned, &args.data, &paths, &spec, every)?;
             extra.ablate(&ablated, STEP_FEATURES.len());
             // Only the batches of the train part: calibration and test keep one window per path.
             let (all, p, kept) = add_to_train_part(set, &parts, &extra, &paths);

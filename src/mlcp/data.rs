@@ -317,7 +317,7 @@ pub fn build_windows(
 
 /// Every path's frame, read in order (sequentially: Polars runs its own thread pool; `on_path`
 /// is called once per path read) and then conditioned as `scan` conditions logs, in parallel.
-/// [`windows_from`] and [`sliding_from`] take the result, so a caller that needs both reads
+/// [`windows_from`] and [`sliding_negatives`] take the result, so a caller that needs both reads
 /// and conditions each frame once.
 pub fn condition_paths(
     dir: &Path,
@@ -484,23 +484,10 @@ pub const INDEPENDENT_ID: u64 = crate::sim::world::INDEPENDENT;
 /// them (both tracks hold the window, and the other meets the scan's proximity precondition at
 /// the window's end, [`crate::scan::in_proximity`] with the default settings). One window per
 /// path at its reference time, as [`build_windows`] takes, shows the forest a few moments of
-/// each negative run; `scan` slides over all of them. Frames are conditioned as in
-/// [`build_windows`]. Rows point at their path (`path_index`), so a grouped split keeps them
-/// with their batch.
+/// each negative run; `scan` slides over all of them. `conditioned` holds every path's frame
+/// from [`condition_paths`] (one per path, in order; `dir` only names files in errors). Rows
+/// point at their path (`path_index`), so a grouped split keeps them with their batch.
 pub fn sliding_negatives(
-    dir: &Path,
-    paths: &[PathMeta],
-    spec: &FeatureSpec,
-    every_s: f64,
-    on_path: &(dyn Fn() + Sync),
-) -> Result<WindowSet, DataError> {
-    let conditioned = condition_paths(dir, paths, on_path)?;
-    sliding_from(&conditioned, dir, paths, spec, every_s)
-}
-
-/// [`sliding_negatives`] on frames already conditioned by [`condition_paths`] (one per path,
-/// in the same order); `dir` only names files in errors.
-pub fn sliding_from(
     conditioned: &[crate::condition::Conditioned],
     dir: &Path,
     paths: &[PathMeta],
@@ -612,14 +599,25 @@ mod tests {
     use super::*;
     use crate::frame::Role;
 
-    #[test]
-    fn sliding_negatives_come_from_negative_paths_only_and_grow_with_the_rate() {
+    /// A small synthetic data directory, its paths and every path's conditioned frame.
+    fn synthetic_data() -> (
+        tempfile::TempDir,
+        Vec<PathMeta>,
+        Vec<crate::condition::Conditioned>,
+    ) {
         let dir = tempfile::tempdir().unwrap();
         crate::mlcp::synthetic::write_dataset(dir.path(), 6, 2, 5).unwrap();
         let paths = read_paths(dir.path()).unwrap();
+        let conditioned = condition_paths(dir.path(), &paths, &|| {}).unwrap();
+        (dir, paths, conditioned)
+    }
+
+    #[test]
+    fn sliding_negatives_come_from_negative_paths_only_and_grow_with_the_rate() {
+        let (dir, paths, c) = synthetic_data();
         let spec = FeatureSpec::default();
-        let every_1 = sliding_negatives(dir.path(), &paths, &spec, 1.0, &|| {}).unwrap();
-        let every_2 = sliding_negatives(dir.path(), &paths, &spec, 2.0, &|| {}).unwrap();
+        let every_1 = sliding_negatives(&c, dir.path(), &paths, &spec, 1.0).unwrap();
+        let every_2 = sliding_negatives(&c, dir.path(), &paths, &spec, 2.0).unwrap();
         assert!(!every_1.is_empty());
         assert_eq!(every_1.x.len(), every_1.len() * spec.n_features());
         assert!(every_1.y.iter().all(|&y| y == 0));
@@ -638,11 +636,9 @@ mod tests {
 
     #[test]
     fn sliding_rows_join_the_train_part_only_and_only_from_its_batches() {
-        let dir = tempfile::tempdir().unwrap();
-        crate::mlcp::synthetic::write_dataset(dir.path(), 6, 2, 5).unwrap();
-        let paths = read_paths(dir.path()).unwrap();
+        let (dir, paths, c) = synthetic_data();
         let spec = FeatureSpec::default();
-        let set = &build_windows(dir.path(), &paths, &spec, &[1.0], &|| {}).unwrap()[0];
+        let set = &windows_from(&c, dir.path(), &paths, &spec, &[1.0]).unwrap()[0];
         let parts = crate::mlcp::training::split_windows(
             &paths,
             set,
@@ -650,7 +646,7 @@ mod tests {
             1,
         );
         assert!(Part::ALL.iter().all(|p| parts.contains(p)), "{parts:?}");
-        let extra = sliding_negatives(dir.path(), &paths, &spec, 1.0, &|| {}).unwrap();
+        let extra = sliding_negatives(&c, dir.path(), &paths, &spec, 1.0).unwrap();
         let (all, p, kept) = add_to_train_part(set, &parts, &extra, &paths);
         let part_of_batch = |b: u64| {
             (0..set.len())
