@@ -91,7 +91,7 @@ pub struct TrainArgs {
     pub ablate: Vec<String>,
     /// Forest only: add to the train part, from every path without a collision, negative
     /// windows ending every S seconds (a whole number of --step) over the whole path (the ego
-    /// with the adversary and with the third vehicle, wherever `scan` would score them), not
+    /// with every other vehicle, wherever `scan` would score them), not
     /// only the one at the path's reference time. Calibration and test keep one window per
     /// path; with --threshold-folds the out-of-fold pool includes them (it holds every
     /// negative of the train and calibration parts). Not with --drop-late-avoiders.

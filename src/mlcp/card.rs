@@ -191,7 +191,7 @@ impl ModelCard {
         if let Some(sn) = &self.sliding_negatives {
             let _ = writeln!(
                 s,
-                "Sliding negatives: {} windows ending every {} s over the paths without a collision (the ego with the adversary and with the third vehicle, where `scan` would score them) were added to the train part (`--sliding-negatives`); the tables below count them.\n",
+                "Sliding negatives: {} windows ending every {} s over the paths without a collision (the ego with every other vehicle, where `scan` would score them) were added to the train part (`--sliding-negatives`); the tables below count them.\n",
                 sn.windows, sn.every_s
             );
         }

@@ -480,7 +480,8 @@ pub const INDEPENDENT_ID: u64 = crate::sim::world::INDEPENDENT;
 
 /// Extra negative windows for `train --sliding-negatives S`: from every path labelled 0 (nothing
 /// collides in it), windows ending every `every_s` seconds (on the `R` grid) over the whole
-/// path, of the ego with the adversary and with the third vehicle, wherever `scan` would score
+/// path, of the ego with every other vehicle (the adversary, the third vehicle, a dense
+/// scene's traffic), wherever `scan` would score
 /// them (both tracks hold the window, and the other meets the scan's proximity precondition at
 /// the window's end, [`crate::scan::in_proximity`] with the default settings). One window per
 /// path at its reference time, as [`build_windows`] takes, shows the forest a few moments of
@@ -512,7 +513,8 @@ pub fn sliding_negatives(
             let traffic = Traffic::around(&tracks, EGO_ID, &ObjectClass::VEHICLES, cfg.max_gap_s);
             let mut rows = Vec::new();
             let mut out = vec![0.0; nf];
-            for id in [ADVERSARY_ID, INDEPENDENT_ID] {
+            let ids = c.frame.actor_ids();
+            for &id in ids.iter().filter(|&&id| id != EGO_ID) {
                 let Some(other) = c.frame.track(id) else {
                     continue;
                 };

@@ -9,9 +9,12 @@
 //! Like the classic kinds, a draw that does not show its family's defining property is rejected
 //! and the next draw of the seed's stream is taken; after [`MAX_DRAWS`] a seed yields nothing.
 
+use super::control::EgoParams;
 use super::space::{pick, BehaviourSpace};
+use super::tune::ActorTune;
 use super::world::{
-    rollout, ActorPlan, Recorder, RolloutResult, Scene, SimConfig, Start, ADVERSARY,
+    rollout_in_traffic, ActorPlan, Ambient, Recorder, RolloutResult, Scene, SimConfig, Start,
+    ADVERSARY,
 };
 use crate::frame::TrajectoryFrame;
 use rand::rngs::StdRng;
@@ -31,10 +34,11 @@ pub enum Family {
     ClosePass,
     Ordinary,
     LateralSafe,
+    Dense,
 }
 
 impl Family {
-    pub const ALL: [Family; 9] = [
+    pub const ALL: [Family; 10] = [
         Family::CutIn,
         Family::CutInBrake,
         Family::PushedCutIn,
@@ -44,6 +48,7 @@ impl Family {
         Family::ClosePass,
         Family::Ordinary,
         Family::LateralSafe,
+        Family::Dense,
     ];
 
     /// Snake-case name.
@@ -58,6 +63,7 @@ impl Family {
             Family::ClosePass => "close_pass",
             Family::Ordinary => "ordinary",
             Family::LateralSafe => "lateral_safe",
+            Family::Dense => "dense",
         }
     }
 
@@ -96,6 +102,8 @@ struct Script {
     start_t: f64,
     /// The smallest ego–adversary gap, m, a negative of the ordinary kinds may come to.
     min_clear: f64,
+    /// The surrounding traffic (dense scenes only; empty elsewhere).
+    traffic: Vec<Ambient>,
 }
 
 /// Simulates a seeded draw of `family` from `space`; None when no draw of the seed's stream
@@ -105,16 +113,12 @@ pub fn simulate_family(family: Family, seed: u64, space: &BehaviourSpace) -> Opt
     let mut rng = StdRng::seed_from_u64(seed ^ salt);
     for _ in 0..MAX_DRAWS {
         let s = draw(family, space, &mut rng);
-        let r = rollout(&s.cfg, &s.scene, &s.adversary, &s.independent, None);
+        let (cfg, scene, traffic) = (&s.cfg, &s.scene, &s.traffic[..]);
+        let r = rollout_in_traffic(cfg, scene, &s.adversary, &s.independent, traffic, None);
         if accept(family, space, &s, &r) {
-            let mut rec = Recorder::for_config(&s.cfg);
-            rollout(
-                &s.cfg,
-                &s.scene,
-                &s.adversary,
-                &s.independent,
-                Some(&mut rec),
-            );
+            let mut rec = Recorder::for_config(cfg);
+            let plans = (&s.adversary, &s.independent);
+            rollout_in_traffic(cfg, scene, plans.0, plans.1, traffic, Some(&mut rec));
             let frame = super::record::to_frame(&rec).ok()?;
             return Some(FamilyLog {
                 family,
@@ -143,7 +147,12 @@ fn accept(family: Family, space: &BehaviourSpace, s: &Script, r: &RolloutResult)
                 && r.min_gap_t > s.start_t
                 && (0.1..1.0).contains(&r.min_gap_adversary)
         }
-        _ => r.collision.is_none() && r.off_road.is_none() && r.min_gap_adversary > s.min_clear,
+        _ => {
+            r.collision.is_none()
+                && r.off_road.is_none()
+                && r.min_gap_adversary > s.min_clear
+                && r.min_gap_traffic > s.min_clear.min(DENSE_CLEAR)
+        }
     }
 }
 
@@ -236,6 +245,19 @@ fn from(cfg: &SimConfig, plan: &mut ActorPlan, t: f64, cell: Option<usize>, acce
 }
 
 fn draw(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Script {
+    let mut s = draw_script(family, space, rng);
+    // Background traffic (no draw at a share of 0, so the recipe's logs stay the same).
+    if family != Family::Dense && space.traffic_share > 0.0 && rng.gen_bool(space.traffic_share) {
+        let placed = scripted_spots(&s);
+        let ego_lane = s.cfg.road.lane_of_y(s.scene.ego.y);
+        let ego_v = s.scene.ego.v;
+        let lane_v = lane_speeds(space, rng, &s.cfg, ego_lane, ego_v, &s.scene);
+        s.traffic = fill_traffic(space, rng, &s.cfg, placed, &lane_v, BACKGROUND_ROOM);
+    }
+    s
+}
+
+fn draw_script(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Script {
     match family {
         Family::CutIn | Family::CutInBrake | Family::PushedCutIn => cut_in(family, space, rng),
         Family::NearMissCutIn => {
@@ -249,6 +271,7 @@ fn draw(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         Family::ClosePass => close_pass(space, rng),
         Family::Ordinary => ordinary(space, rng),
         Family::LateralSafe => lateral_safe(space, rng),
+        Family::Dense => dense(space, rng),
     }
 }
 
@@ -303,6 +326,7 @@ fn cut_in(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         independent: ind,
         start_t: step_at(&cfg, t0) as f64 * cfg.decision_dt,
         min_clear: ORDINARY_CLEAR,
+        traffic: Vec::new(),
     }
 }
 
@@ -354,6 +378,7 @@ fn rear_end(space: &BehaviourSpace, rng: &mut StdRng, near_miss: bool) -> Script
         independent: ActorPlan::constant(k, 2 * adj, 0.0),
         start_t: tb,
         min_clear: ORDINARY_CLEAR,
+        traffic: Vec::new(),
     }
 }
 
@@ -388,6 +413,7 @@ fn close_pass(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         independent: ind,
         start_t: t_drift,
         min_clear: ORDINARY_CLEAR,
+        traffic: Vec::new(),
     }
 }
 
@@ -460,6 +486,7 @@ fn ordinary(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         independent: ind,
         start_t: 0.0,
         min_clear: ORDINARY_CLEAR,
+        traffic: Vec::new(),
     }
 }
 
@@ -530,6 +557,216 @@ fn lateral_safe(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         independent: ActorPlan::constant(k, 2 * far, 0.0),
         start_t: t0,
         min_clear,
+        traffic: Vec::new(),
+    }
+}
+
+/// The smallest gap, m, between the ego and any vehicle of a dense scene: side by side in a
+/// narrow lane with a wide neighbour leaves little more than a metre (a close pass's is below 1).
+const DENSE_CLEAR: f64 = 1.0;
+
+/// A wander inside the lane for a vehicle of width `w` on lanes of width `lane_w`, with
+/// probability one half: amplitude from `space.dense_wander` (at most the room beside it less
+/// 0.15 m), period 6–20 s, any phase.
+fn wander(
+    space: &BehaviourSpace,
+    rng: &mut StdRng,
+    lane_w: f64,
+    w: f64,
+) -> Option<(f64, f64, f64)> {
+    let room = (0.5 * (lane_w - w) - 0.15).max(0.0);
+    let amp = pick(rng, space.dense_wander).min(room);
+    let period = pick(rng, [6.0, 20.0]);
+    let phase = pick(rng, [0.0, std::f64::consts::TAU]);
+    (rng.gen_bool(0.5) && amp > 0.0).then_some((amp, period, phase))
+}
+
+/// Extra room, m, background traffic keeps from the scripted actors' starting places (beyond
+/// a second of headway), so that it rarely gets in the way of the family's manoeuvre.
+const BACKGROUND_ROOM: f64 = 10.0;
+
+/// Lane, starting x and length of the three scripted actors.
+fn scripted_spots(s: &Script) -> Vec<(usize, f64, f64)> {
+    let starts = [s.scene.ego, s.scene.adversary, s.scene.independent];
+    (0..3)
+        .map(|i| {
+            let lane = s.cfg.road.lane_of_y(starts[i].y);
+            (lane, starts[i].x, s.cfg.params(i).length)
+        })
+        .collect()
+}
+
+/// A speed per lane for background traffic: the ego's lane at the ego's speed, the lanes the
+/// adversary and the third vehicle start in at theirs, the others `dense_dv` off the ego's.
+fn lane_speeds(
+    space: &BehaviourSpace,
+    rng: &mut StdRng,
+    cfg: &SimConfig,
+    ego_lane: usize,
+    ego_v: f64,
+    scene: &Scene,
+) -> Vec<f64> {
+    let mut v: Vec<f64> = (0..cfg.road.lanes)
+        .map(|_| (ego_v + pick(rng, space.dense_dv)).max(0.0))
+        .collect();
+    for a in [scene.independent, scene.adversary] {
+        v[cfg.road.lane_of_y(a.y)] = a.v;
+    }
+    v[ego_lane] = ego_v;
+    v
+}
+
+/// `dense_vehicles` vehicles of every class in free spots of the five lanes (90 m behind to
+/// 110 m ahead of the ego's start): each has a second of headway (at least 8 m) plus `room` to
+/// the scripted actors, and a second to the others, in its lane; a few tries, else it is left
+/// out. Each drives near its lane's speed (`lane_v` ± 1 m/s) with the ego's car following, a
+/// share (`dense_lane_change`) change lanes when there is room, and half wander in the lane.
+fn fill_traffic(
+    space: &BehaviourSpace,
+    rng: &mut StdRng,
+    cfg: &SimConfig,
+    mut placed: Vec<(usize, f64, f64)>,
+    lane_v: &[f64],
+    room: f64,
+) -> Vec<Ambient> {
+    let n_lanes = cfg.road.lanes;
+    let lane_w = cfg.road.lane_width;
+    let scripted = placed.len();
+    let [lo, hi] = space.dense_vehicles;
+    let n = rng.gen_range(lo..=hi.max(lo));
+    let mut traffic = Vec::with_capacity(n);
+    for _ in 0..n {
+        let (length, width) = space.size(rng, false);
+        let spot = (0..20).find_map(|_| {
+            let lane = rng.gen_range(0..n_lanes);
+            let x = pick(rng, [-90.0, 110.0]);
+            let headway = lane_v[lane].max(8.0);
+            let free = placed.iter().enumerate().all(|(i, &(l, px, pl))| {
+                let need = headway + if i < scripted { room } else { 0.0 };
+                l != lane || (x - px).abs() - 0.5 * (length + pl) > need
+            });
+            free.then_some((lane, x))
+        });
+        let Some((lane, x)) = spot else {
+            continue;
+        };
+        placed.push((lane, x, length));
+        let v = (lane_v[lane] + pick(rng, [-1.0, 1.0])).max(0.0);
+        let lane_change = if rng.gen_bool(space.dense_lane_change) {
+            let to = match lane {
+                0 => 1,
+                l if l + 1 == n_lanes => l - 1,
+                l if rng.gen_bool(0.5) => l - 1,
+                l => l + 1,
+            };
+            Some((pick(rng, [1.0, 12.0]), to))
+        } else {
+            None
+        };
+        traffic.push(Ambient {
+            start: start(cfg, lane, x, v),
+            tune: ActorTune {
+                size: Some((length, width)),
+                lat_speed: Some(pick(rng, space.lat_speed)),
+                drift: None,
+                wander: wander(space, rng, lane_w, width),
+            },
+            follow: EgoParams {
+                set_speed: v.max(1.0),
+                headway: pick(rng, space.headway).max(0.8),
+                aeb: true,
+                ..EgoParams::default()
+            },
+            lane,
+            lane_change,
+        });
+    }
+    traffic
+}
+
+/// Dense ordinary traffic: every lane has its own speed (the ego's at the ego's, the others
+/// `dense_dv` off it) and vehicles that follow one another; the adversary drives beside the ego
+/// in the next lane and the third vehicle in the lane on the other side (half the time beside
+/// the ego too, else far ahead or behind), passing or being passed; `dense_vehicles` more vehicles of every class fill the five lanes 90 m
+/// behind to 110 m ahead, a share of them (`dense_lane_change`) changing lanes when there is
+/// room, into the ego's lane too. Vehicles wander sideways inside their lanes, the ego too.
+/// The SUMO-like scene the three-actor families lack: many vehicles near the ego, none of
+/// them dangerous.
+fn dense(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
+    let congested = rng.gen_bool(space.congestion_share);
+    let ego_v = pick(
+        rng,
+        if congested {
+            space.congestion_speed
+        } else {
+            space.ego_speed
+        },
+    );
+    let mut cfg = base_cfg(space, rng, ego_v);
+    let (ego_lane, adj, _) = lanes(rng);
+    let far = if adj > ego_lane {
+        ego_lane - 1
+    } else {
+        ego_lane + 1
+    };
+    let n_lanes = cfg.road.lanes;
+    let lane_w = cfg.road.lane_width;
+    let lane_v: Vec<f64> = (0..n_lanes)
+        .map(|l| {
+            if l == ego_lane {
+                ego_v
+            } else {
+                (ego_v + pick(rng, space.dense_dv)).max(0.0)
+            }
+        })
+        .collect();
+    for i in 0..3 {
+        let w = cfg.params(i).width;
+        cfg.actors[i].wander = wander(space, rng, lane_w, w);
+    }
+    cfg.ego.headway = pick(rng, space.headway).max(0.8);
+    let k = cfg.decision_steps();
+    // The adversary beside the ego, the third vehicle on the far side: at their lanes' speed,
+    // so alongside the ego some time in the log.
+    let side = |rng: &mut StdRng, lane: usize| {
+        let v = lane_v[lane];
+        let t_side = pick(rng, [2.0, 13.0]);
+        start(
+            &cfg,
+            lane,
+            -(v - ego_v) * t_side + pick(rng, [-4.0, 4.0]),
+            v,
+        )
+    };
+    let adversary = side(rng, adj);
+    // Half the time the far side stays free near the ego (the third vehicle 40–90 m ahead
+    // or behind), as in light traffic: otherwise only the positives, whose scripts leave it
+    // free, would show a free side.
+    let independent = if rng.gen_bool(0.5) {
+        side(rng, far)
+    } else {
+        let ahead = if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+        start(&cfg, far, ahead * pick(rng, [40.0, 90.0]), lane_v[far])
+    };
+    let scene = Scene {
+        ego: start(&cfg, ego_lane, 0.0, ego_v),
+        adversary,
+        independent,
+    };
+    let placed = vec![
+        (ego_lane, 0.0, cfg.params(0).length),
+        (adj, scene.adversary.x, cfg.params(1).length),
+        (far, scene.independent.x, cfg.params(2).length),
+    ];
+    let traffic = fill_traffic(space, rng, &cfg, placed, &lane_v, 0.0);
+    Script {
+        cfg,
+        scene,
+        adversary: ActorPlan::constant(k, 2 * adj, 0.0),
+        independent: ActorPlan::constant(k, 2 * far, 0.0),
+        start_t: 0.0,
+        min_clear: DENSE_CLEAR,
+        traffic,
     }
 }
 
@@ -600,6 +837,86 @@ mod tests {
             drift >= 3 && behind >= 3 && parallel >= 3,
             "drift {drift}, behind {behind}, parallel {parallel}"
         );
+    }
+
+    #[test]
+    fn dense_scenes_have_traffic_side_by_side_lane_changes_and_wander_without_contact() {
+        let space = BehaviourSpace::default();
+        let (mut logs, mut beside, mut changes, mut wandering, mut many) = (0, 0, 0, 0, 0);
+        for seed in 0..24 {
+            let Some(log) = simulate_family(Family::Dense, seed, &space) else {
+                continue;
+            };
+            logs += 1;
+            assert!(
+                log.collision_t.is_none() && log.min_gap > DENSE_CLEAR,
+                "{seed}"
+            );
+            let tracks = log.frame.tracks();
+            many += (tracks.len() >= 6) as usize;
+            let ego = log.frame.track(0).unwrap();
+            let lane_w = 3.0; // the narrowest drawn lane: a bigger |dy| change is a lane change
+            for tr in tracks.iter().skip(1) {
+                let n = tr.y.len() - 1;
+                changes += ((tr.y[n] - tr.y[0]).abs() > 0.8 * lane_w) as usize;
+                // Beside the ego (overlapping along the road, one lane over) at some sample.
+                let alongside = (0..=n.min(ego.x.len() - 1)).any(|i| {
+                    (tr.x[i] - ego.x[i]).abs() < 0.5 * (tr.length[i] + ego.length[i])
+                        && (tr.y[i] - ego.y[i]).abs() < 1.5 * lane_w
+                });
+                beside += alongside as usize;
+            }
+            // The ego's sideways motion inside its lane: a wander of a few decimetres.
+            let (lo, hi) = ego
+                .y
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), &y| (a.min(y), b.max(y)));
+            wandering += (hi - lo > 0.2 && hi - lo < 1.5) as usize;
+        }
+        assert!(logs >= 20, "only {logs} of 24 seeds gave a dense log");
+        assert!(many >= logs / 2, "{many} of {logs} logs with 6+ vehicles");
+        assert!(
+            beside >= logs,
+            "{beside} vehicles beside the ego in {logs} logs"
+        );
+        assert!(changes >= 5, "{changes} lane changes");
+        assert!(wandering >= 3, "{wandering} egos wander");
+    }
+
+    #[test]
+    fn background_traffic_joins_every_family_without_changing_what_it_shows() {
+        let space = BehaviourSpace {
+            traffic_share: 1.0,
+            ..BehaviourSpace::default()
+        };
+        for family in Family::ALL {
+            let (mut got, mut busy) = (0, 0);
+            for seed in 0..8 {
+                let Some(log) = simulate_family(family, seed, &space) else {
+                    continue;
+                };
+                got += 1;
+                busy += (log.frame.tracks().len() > 3) as usize;
+                // A collision family's contact is still the ego's with the adversary (the
+                // rollout stops at the first contact, so none with the traffic came before).
+                assert_eq!(
+                    log.collision_t.is_some(),
+                    family.collides(),
+                    "{family:?} {seed}"
+                );
+            }
+            assert!(
+                got >= 5,
+                "{family:?}: only {got} of 8 seeds gave a log in traffic"
+            );
+            assert!(
+                busy >= got - 1,
+                "{family:?}: {busy} of {got} logs have traffic"
+            );
+        }
+        // The default draws no traffic: the recipe's logs keep exactly three actors.
+        let plain = simulate_family(Family::CutIn, 0, &BehaviourSpace::default()).unwrap();
+        assert_eq!(plain.frame.tracks().len(), 3);
     }
 
     /// Actor 2 drives 8–40 m (bumper to bumper) ahead of actor 1 in its lane at the start.

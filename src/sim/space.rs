@@ -29,6 +29,25 @@ pub struct BehaviourSpace {
     /// the recipe it cost recall on the SUMO validation logs and, at equal thresholds, gave
     /// more false alerts, not fewer (README).
     pub lateral_safe_scale: f64,
+    /// Paths of the `dense` family (dense ordinary traffic: many vehicles in every lane, side
+    /// by side with the ego, changing lanes with room, wandering inside their lanes), as a
+    /// multiple of N; 0 (the recipe's value) leaves the family out.
+    pub dense_scale: f64,
+    /// Share of the other families' logs (positives and negatives alike) that get background
+    /// traffic: `dense_vehicles` vehicles as in a dense scene, placed with room to the scripted
+    /// actors, so that traffic around the ego does not tell the classes apart. 0 (the recipe's
+    /// value) draws nothing, so the recipe's logs are unchanged.
+    pub traffic_share: f64,
+    /// How many vehicles a dense scene (or a log's background traffic) has beside the three
+    /// actors (a count range).
+    pub dense_vehicles: [usize; 2],
+    /// Speed of each other lane of a dense scene minus the ego's lane's, m/s.
+    pub dense_dv: [f64; 2],
+    /// Amplitude of the sideways wander inside the lane of half the vehicles of a dense scene
+    /// (the ego too), m (capped by the room the lane leaves).
+    pub dense_wander: [f64; 2],
+    /// Share of a dense scene's extra vehicles that change lanes (when there is room).
+    pub dense_lane_change: f64,
     /// Share of the ordinary, close-pass and plain cut-in draws (near-miss cut-ins included)
     /// whose third vehicle drives ahead of the adversary in the adversary's lane, 8–40 m
     /// ahead, without hard braking, instead of elsewhere: SUMO's traffic gives almost every
@@ -95,6 +114,12 @@ impl Default for BehaviourSpace {
         BehaviourSpace {
             scale: 4.0,
             lateral_safe_scale: 0.0,
+            dense_scale: 0.0,
+            traffic_share: 0.0,
+            dense_vehicles: [3, 8],
+            dense_dv: [-6.0, 6.0],
+            dense_wander: [0.0, 0.5],
+            dense_lane_change: 0.3,
             leader_share: 0.0,
             ordinary_dv: [0.0, 4.0],
             ego_speed: [5.0, 38.0],
@@ -148,6 +173,7 @@ impl BehaviourSpace {
             ("close_pass_clearance", self.close_pass_clearance),
             ("lane_width", self.lane_width),
             ("noise_scale", self.noise_scale),
+            ("dense_wander", self.dense_wander),
         ];
         if let Some((name, r)) = ranges.iter().find(|(_, r)| !(r[0] >= 0.0 && r[1] >= r[0])) {
             return Some(format!("behaviour.{name} = {r:?} must be 0 <= low <= high"));
@@ -165,8 +191,25 @@ impl BehaviourSpace {
                     .into(),
             );
         }
-        if !(self.scale >= 0.0 && self.lateral_safe_scale >= 0.0) {
-            return Some("behaviour.scale and lateral_safe_scale must be >= 0".into());
+        if !(self.scale >= 0.0 && self.lateral_safe_scale >= 0.0 && self.dense_scale >= 0.0) {
+            return Some("behaviour.scale, lateral_safe_scale and dense_scale must be >= 0".into());
+        }
+        let n = self.dense_vehicles;
+        if n[0] > n[1] || n[1] > 40 {
+            return Some(format!(
+                "behaviour.dense_vehicles = {n:?} must be low <= high <= 40"
+            ));
+        }
+        let dv = self.dense_dv;
+        if !(dv[0].is_finite() && dv[1].is_finite() && dv[0] <= dv[1] && dv[0] >= -30.0) {
+            return Some(format!(
+                "behaviour.dense_dv = {dv:?} must be low <= high, low >= -30 m/s"
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.dense_lane_change)
+            || !(0.0..=1.0).contains(&self.traffic_share)
+        {
+            return Some("behaviour.dense_lane_change and traffic_share must be in 0..=1".into());
         }
         let dv = self.ordinary_dv;
         if !(dv[0].is_finite() && dv[1].is_finite() && dv[0] <= dv[1] && dv[0] >= -30.0) {
@@ -219,6 +262,7 @@ impl BehaviourSpace {
             size: Some(size),
             lat_speed: Some(lat),
             drift: None,
+            wander: None,
         })
     }
 
@@ -226,6 +270,7 @@ impl BehaviourSpace {
     pub fn paths_of(&self, family: super::families::Family, scenarios: usize) -> usize {
         let scale = match family {
             super::families::Family::LateralSafe => self.lateral_safe_scale,
+            super::families::Family::Dense => self.dense_scale,
             _ => self.scale,
         };
         (scale * scenarios as f64).round() as usize

@@ -18,15 +18,25 @@ pub struct ActorTune {
     /// From this time, s, the actor steers to this lateral position, m, whatever its plan says
     /// (a slow drift towards the ego, for close passes; the ego's own drift inside its lane).
     pub drift: Option<(f64, f64)>,
+    /// A slow sideways wander about the lateral target inside the lane, as drivers (and SUMO's
+    /// sublane model) show: amplitude m, period s, phase rad (dense traffic only).
+    pub wander: Option<(f64, f64, f64)>,
 }
 
 impl ActorTune {
-    /// The lateral target at time `t`: the drift target once it is active, else `planned`.
+    /// The lateral target at time `t`: the drift target once it is active, else `planned`,
+    /// plus the wander when there is one.
     #[inline]
     pub fn target_y(&self, t: f64, planned: f64) -> f64 {
-        match self.drift {
+        let y = match self.drift {
             Some((t0, y)) if t >= t0 => y,
             _ => planned,
+        };
+        match self.wander {
+            Some((amp, period, phase)) => {
+                y + amp * (std::f64::consts::TAU * t / period.max(1e-3) + phase).sin()
+            }
+            None => y,
         }
     }
 }
@@ -94,6 +104,15 @@ mod tests {
             (drift.target_y(4.9, 3.5), drift.target_y(5.0, 3.5)),
             (3.5, 1.2)
         );
+        let wander = ActorTune {
+            wander: Some((0.4, 8.0, 0.0)),
+            ..ActorTune::default()
+        };
+        assert!(
+            (wander.target_y(2.0, 3.5) - 3.9).abs() < 1e-12,
+            "a quarter period: the crest"
+        );
+        assert!((wander.target_y(8.0, 3.5) - 3.5).abs() < 1e-12);
         assert_eq!(
             (truck.length, truck.width, truck.wheelbase),
             (16.0, 2.5, 9.6)

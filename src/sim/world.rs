@@ -1,10 +1,15 @@
 //! One rollout of the three-actor world: the ego (ADAS), the adversary and the independent
-//! adversary (both following hybrid paths), with exact collision detection at every step.
+//! adversary (both following hybrid paths), with exact collision detection at every step; in a
+//! dense scene ([`rollout_in_traffic`]) also any number of [`Ambient`] vehicles of the
+//! surrounding traffic (actor ids from 3).
 //!
-//! The step loop allocates nothing: states live on the stack and a [`Recorder`] (reused across
-//! rollouts) keeps its buffers.
+//! The step loop allocates nothing: states live on the stack (the ambient vehicles' in buffers
+//! made once per rollout, none without traffic) and a [`Recorder`] (reused across rollouts)
+//! keeps its buffers.
 
-use super::control::{ego_accel, find_leader, steer_at_speed, steer_to, EgoParams, LateralParams};
+use super::control::{
+    ego_accel, find_leader, steer_at_speed, steer_to, EgoParams, LateralParams, Leader,
+};
 use super::road::Road;
 use super::tune::{actor_params, ActorTune, EgoScript};
 use super::vehicle::{VehicleParams, VehicleState};
@@ -18,6 +23,25 @@ pub const EGO: u64 = 0;
 pub const ADVERSARY: u64 = 1;
 /// The independent adversary's actor id.
 pub const INDEPENDENT: u64 = 2;
+/// The first ambient vehicle's actor id (the `i`-th has `FIRST_AMBIENT + i`).
+pub const FIRST_AMBIENT: u64 = 3;
+
+/// A vehicle of the surrounding traffic in a dense scene. It keeps the centre of its lane (plus
+/// its tune's wander) with the ego's car following (IDM and AEB, [`ego_accel`]) at its own
+/// settings, perceiving every other vehicle, and changes lanes at most once: from
+/// `lane_change`'s time on, as soon as the target lane has room beside it ([`has_room`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ambient {
+    pub start: Start,
+    /// Size, lane-change speed and wander.
+    pub tune: ActorTune,
+    /// Car following: set speed, headway and the rest.
+    pub follow: EgoParams,
+    /// The lane it starts in.
+    pub lane: usize,
+    /// From this time, s, it moves into this lane when there is room.
+    pub lane_change: Option<(f64, usize)>,
+}
 
 /// Everything that defines the simulated world except the initial scene and the plans.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -174,6 +198,8 @@ pub struct RolloutResult {
     pub min_gap_adversary: f64,
     /// Time at which that smallest gap was reached, s.
     pub min_gap_t: f64,
+    /// Smallest gap between the ego and any ambient vehicle, m (infinite without traffic).
+    pub min_gap_traffic: f64,
     /// Smallest "proximity" gap + 0.5 |dy| between ego and adversary (0 on contact), m: unlike the
     /// gap it keeps falling as the adversary moves laterally towards the ego, which gives a
     /// search a graded signal.
@@ -188,28 +214,31 @@ pub struct RolloutResult {
     pub steps: usize,
 }
 
-/// Reusable buffers for recorded samples, one per actor.
+/// Reusable buffers for recorded samples, one per actor (the three, then the ambient vehicles).
 #[derive(Clone, Debug, Default)]
 pub struct Recorder {
-    pub tracks: [Vec<Sample>; 3],
+    pub tracks: Vec<Vec<Sample>>,
 }
 
 impl Recorder {
-    /// A recorder with room for a whole rollout of `cfg`.
+    /// A recorder with room for a whole rollout of `cfg` (three actors; a rollout in traffic
+    /// adds a track per ambient vehicle).
     pub fn for_config(cfg: &SimConfig) -> Self {
         let n = cfg.n_steps() / cfg.record_every() + 2;
         Recorder {
-            tracks: std::array::from_fn(|_| Vec::with_capacity(n)),
+            tracks: (0..3).map(|_| Vec::with_capacity(n)).collect(),
         }
     }
 
-    fn clear(&mut self) {
+    /// Empties the tracks and keeps exactly `actors` of them.
+    fn reset(&mut self, actors: usize) {
+        let cap = self.tracks.first().map_or(0, Vec::capacity);
+        self.tracks.resize_with(actors, || Vec::with_capacity(cap));
         self.tracks.iter_mut().for_each(Vec::clear);
     }
 
-    fn push(&mut self, t: f64, states: &[VehicleState; 3], ps: &[VehicleParams; 3]) {
-        for (id, (s, track)) in states.iter().zip(self.tracks.iter_mut()).enumerate() {
-            let p = &ps[id];
+    fn push(&mut self, t: f64, states: impl Iterator<Item = (VehicleState, VehicleParams)>) {
+        for (id, ((s, p), track)) in states.zip(self.tracks.iter_mut()).enumerate() {
             track.push(Sample {
                 t,
                 actor_id: id as u64,
@@ -239,27 +268,50 @@ fn first_contact(states: &[VehicleState; 3], ps: &[VehicleParams; 3]) -> Option<
     // Circumscribed circles first, exact SAT only when they meet.
     PAIRS
         .iter()
-        .find(|&&(i, j)| {
-            let (dx, dy) = (states[j].x - states[i].x, states[j].y - states[i].y);
-            let reach = 0.5 * (ps[i].length.hypot(ps[i].width) + ps[j].length.hypot(ps[j].width));
-            dx * dx + dy * dy <= reach * reach
-                && obb(&states[i], &ps[i]).overlaps(&obb(&states[j], &ps[j]))
-        })
+        .find(|&&(i, j)| touch(&states[i], &ps[i], &states[j], &ps[j]))
         .map(|&(i, j)| (i as u64, j as u64))
 }
 
-/// Gap between ego and adversary: exact SAT separation when near, else a centre-distance bound.
+/// Gap between two vehicles: exact SAT separation when near, else a centre-distance bound.
 #[inline]
-fn ego_adversary_gap(states: &[VehicleState; 3], ps: &[VehicleParams; 3]) -> f64 {
-    let (e, a) = (&states[0], &states[1]);
+fn pair_gap(e: &VehicleState, pe: &VehicleParams, a: &VehicleState, pa: &VehicleParams) -> f64 {
     let (dx, dy) = (a.x - e.x, a.y - e.y);
-    let diag = 0.5 * (ps[0].length.hypot(ps[0].width) + ps[1].length.hypot(ps[1].width));
+    let diag = 0.5 * (pe.length.hypot(pe.width) + pa.length.hypot(pa.width));
     let far = diag + 5.0;
     if dx * dx + dy * dy > far * far {
         (dx * dx + dy * dy).sqrt() - diag
     } else {
-        obb(e, &ps[0]).gap(&obb(a, &ps[1]))
+        obb(e, pe).gap(&obb(a, pa))
     }
+}
+
+#[inline]
+fn touch(a: &VehicleState, pa: &VehicleParams, b: &VehicleState, pb: &VehicleParams) -> bool {
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    let reach = 0.5 * (pa.length.hypot(pa.width) + pb.length.hypot(pb.width));
+    dx * dx + dy * dy <= reach * reach && obb(a, pa).overlaps(&obb(b, pb))
+}
+
+/// The first contact of an ambient vehicle with one of the three actors or another ambient
+/// vehicle (ids as recorded).
+fn traffic_contact(
+    st: &[VehicleState; 3],
+    ps: &[VehicleParams; 3],
+    ts: &[VehicleState],
+    tp: &[VehicleParams],
+) -> Option<(u64, u64)> {
+    for (i, (s, p)) in ts.iter().zip(tp).enumerate() {
+        let id = FIRST_AMBIENT + i as u64;
+        if let Some(j) = (0..3).find(|&j| touch(&st[j], &ps[j], s, p)) {
+            return Some((j as u64, id));
+        }
+        for (k, (s2, p2)) in ts.iter().zip(tp).enumerate().skip(i + 1) {
+            if touch(s, p, s2, p2) {
+                return Some((id, FIRST_AMBIENT + k as u64));
+            }
+        }
+    }
+    None
 }
 
 /// Lateral target of the adversary: its plan's cell, moved one cell away from the independent
@@ -290,6 +342,44 @@ pub fn rollout(
     scene: &Scene,
     adversary: &ActorPlan,
     independent: &ActorPlan,
+    rec: Option<&mut Recorder>,
+) -> RolloutResult {
+    rollout_in_traffic(cfg, scene, adversary, independent, &[], rec)
+}
+
+/// Whether a vehicle at `me` (params `mp`) has room to move into the lane centred at `lane_y`:
+/// no other vehicle in that lane overlaps it along the road or is closer than a second of its
+/// speed (at least 6 m) ahead, or closer behind than 6 m plus 2 s of the speed it closes at.
+pub fn has_room(
+    me: &VehicleState,
+    mp: &VehicleParams,
+    lane_y: f64,
+    lane_width: f64,
+    others: &[(VehicleState, VehicleParams)],
+) -> bool {
+    others.iter().all(|(o, op)| {
+        if (o.x == me.x && o.y == me.y) || (o.y - lane_y).abs() >= 0.5 * lane_width {
+            return true;
+        }
+        let dx = o.x - me.x;
+        let gap = dx.abs() - 0.5 * (mp.length + op.length);
+        if dx >= 0.0 {
+            gap > me.vx.max(6.0) + 2.0 * (me.vx - o.vx).max(0.0)
+        } else {
+            gap > 6.0 + 2.0 * (o.vx - me.vx).max(0.0)
+        }
+    })
+}
+
+/// [`rollout`] with the ambient vehicles `traffic` around the three actors (ids
+/// [`FIRST_AMBIENT`]…): they take part in the contact check, the ego perceives them, and they
+/// are recorded after the three. With no traffic this is exactly [`rollout`].
+pub fn rollout_in_traffic(
+    cfg: &SimConfig,
+    scene: &Scene,
+    adversary: &ActorPlan,
+    independent: &ActorPlan,
+    traffic: &[Ambient],
     mut rec: Option<&mut Recorder>,
 ) -> RolloutResult {
     let ps = [cfg.params(0), cfg.params(1), cfg.params(2)];
@@ -297,8 +387,25 @@ pub fn rollout(
     let ego_lane = cfg.road.lane_of_y(scene.ego.y);
     let mut st = [scene.ego, scene.adversary, scene.independent]
         .map(|s| VehicleState::straight(s.x, s.y, s.v));
+    // The ambient vehicles' parameters, states, current lanes, and the perception buffer of
+    // every vehicle (empty, so no allocation, without traffic).
+    let tp: Vec<VehicleParams> = traffic
+        .iter()
+        .map(|a| actor_params(&cfg.vehicle, &a.tune))
+        .collect();
+    let mut ts: Vec<VehicleState> = traffic
+        .iter()
+        .map(|a| VehicleState::straight(a.start.x, a.start.y, a.start.v))
+        .collect();
+    let mut lanes: Vec<usize> = traffic.iter().map(|a| a.lane).collect();
+    let mut all: Vec<(VehicleState, VehicleParams)> = Vec::with_capacity(if traffic.is_empty() {
+        0
+    } else {
+        3 + traffic.len()
+    });
+    let mut accels: Vec<f64> = vec![0.0; traffic.len()];
     if let Some(r) = rec.as_deref_mut() {
-        r.clear();
+        r.reset(3 + traffic.len());
     }
     let n = cfg.n_steps();
     let every = cfg.record_every();
@@ -307,6 +414,7 @@ pub fn rollout(
         collision: None,
         min_gap_adversary: f64::INFINITY,
         min_gap_t: 0.0,
+        min_gap_traffic: f64::INFINITY,
         min_proximity: f64::INFINITY,
         mean_proximity: 0.0,
         off_road: None,
@@ -317,16 +425,17 @@ pub fn rollout(
         let t = step as f64 * cfg.dt;
         out.t_end = t;
         out.steps = step;
-        let contact = first_contact(&st, p);
+        let contact = first_contact(&st, p).or_else(|| traffic_contact(&st, p, &ts, &tp));
         if let Some(r) = rec.as_deref_mut() {
             if step % every == 0 || contact.is_some() {
-                r.push(t, &st, p);
+                let core = st.iter().copied().zip(ps.iter().copied());
+                r.push(t, core.chain(ts.iter().copied().zip(tp.iter().copied())));
             }
         }
         let gap = if contact.is_some_and(|c| c == (0, 1)) {
             0.0
         } else {
-            ego_adversary_gap(&st, p)
+            pair_gap(&st[0], &p[0], &st[1], &p[1])
         };
         let prox = if gap == 0.0 {
             0.0
@@ -339,9 +448,14 @@ pub fn rollout(
             out.min_gap_adversary = gap;
             out.min_gap_t = t;
         }
+        for (s, q) in ts.iter().zip(&tp) {
+            out.min_gap_traffic = out.min_gap_traffic.min(pair_gap(&st[0], &p[0], s, q));
+        }
         if out.off_road.is_none() {
             if let Some(i) = (0..3).find(|&i| cfg.road.off_road(st[i].y)) {
                 out.off_road = Some((i as u64, t));
+            } else if let Some(i) = ts.iter().position(|s| cfg.road.off_road(s.y)) {
+                out.off_road = Some((FIRST_AMBIENT + i as u64, t));
             }
         }
         if let Some((a, b)) = contact {
@@ -353,15 +467,19 @@ pub fn rollout(
         }
         let k = step / steps_per_decision;
         // Ego: lane keeping + ACC/AEB on what it perceives (unless scripted inattentive).
-        let others = [(st[1], p[1]), (st[2], p[2])];
+        let leader = if traffic.is_empty() {
+            let others = [(st[1], p[1]), (st[2], p[2])];
+            find_leader(&st[0], &p[0], &cfg.ego, &others)
+        } else {
+            all.clear();
+            all.extend(st.iter().copied().zip(ps.iter().copied()));
+            all.extend(ts.iter().copied().zip(tp.iter().copied()));
+            find_leader(&st[0], &p[0], &cfg.ego, &all[1..])
+        };
         let a_ego = if cfg.ego_script.is_inattentive(t) {
             0.0
         } else {
-            ego_accel(
-                &st[0],
-                &cfg.ego,
-                find_leader(&st[0], &p[0], &cfg.ego, &others),
-            )
+            ego_accel(&st[0], &cfg.ego, leader)
         };
         let ego_y = cfg.actors[0].target_y(t, cfg.road.lane_y(cfg.ego_script.lane_at(t, ego_lane)));
         let s_ego = cfg.steer(0, &st[0], &p[0], ego_y);
@@ -372,9 +490,32 @@ pub fn rollout(
         let (cell_i, acc_i) = independent.at(k);
         let yi = cfg.actors[2].target_y(t, cfg.road.cell_y(cell_i));
         let s_ind = cfg.steer(2, &st[2], &p[2], yi);
+        // Ambient vehicles: all decide on the same snapshot (`all`), then all move.
+        for (i, a) in traffic.iter().enumerate() {
+            let me = all[3 + i].0;
+            if let Some((t0, lane)) = a.lane_change {
+                let y = cfg.road.lane_y(lane);
+                if t >= t0
+                    && lanes[i] != lane
+                    && has_room(&me, &tp[i], y, cfg.road.lane_width, &all)
+                {
+                    lanes[i] = lane;
+                }
+            }
+            let lead: Option<Leader> = find_leader(&me, &tp[i], &a.follow, &all);
+            accels[i] = ego_accel(&me, &a.follow, lead);
+        }
         st[0].step(&p[0], a_ego, s_ego, cfg.dt);
         st[1].step(&p[1], acc_a, s_adv, cfg.dt);
         st[2].step(&p[2], acc_i, s_ind, cfg.dt);
+        for (i, a) in traffic.iter().enumerate() {
+            let y = a.tune.target_y(t, cfg.road.lane_y(lanes[i]));
+            let steer = match a.tune.lat_speed {
+                Some(v) => steer_at_speed(&ts[i], &tp[i], &cfg.lateral, v, y),
+                None => steer_to(&ts[i], &tp[i], &cfg.lateral, y),
+            };
+            ts[i].step(&tp[i], accels[i], steer, cfg.dt);
+        }
     }
     out.mean_proximity /= (out.steps + 1) as f64;
     out
@@ -446,5 +587,106 @@ mod tests {
         let t_last = rec.tracks[1].last().unwrap().t;
         assert_eq!(t_last, a.collision.unwrap().t);
         assert!(rec.tracks.iter().all(|t| t.len() == rec.tracks[0].len()));
+    }
+
+    fn ambient(x: f64, lane: usize, v: f64, set_speed: f64) -> Ambient {
+        let r = Road::default();
+        Ambient {
+            start: Start {
+                x,
+                y: r.lane_y(lane),
+                v,
+            },
+            tune: ActorTune::default(),
+            follow: EgoParams {
+                set_speed,
+                ..EgoParams::default()
+            },
+            lane,
+            lane_change: None,
+        }
+    }
+
+    #[test]
+    fn ambient_traffic_follows_changes_lanes_with_room_and_is_recorded() {
+        let cfg = SimConfig::default();
+        let k = cfg.decision_steps();
+        let adv = ActorPlan::constant(k, 2, 0.0);
+        let ind = ActorPlan::constant(k, 8, 0.0);
+        // A fast car behind the ego in its lane must follow it, not hit it; a faster car in
+        // lane 3 wants the ego's lane from t = 0 but the ego is beside it: it moves over only
+        // once it has passed the ego with room.
+        let mut merger = ambient(-2.0, 3, 30.0, 30.0);
+        merger.lane_change = Some((0.0, 2));
+        let traffic = [ambient(-30.0, 2, 30.0, 35.0), merger];
+        let mut rec = Recorder::for_config(&cfg);
+        let r = rollout_in_traffic(&cfg, &scene(5.0, 1), &adv, &ind, &traffic, Some(&mut rec));
+        assert!(r.collision.is_none(), "{:?}", r.collision);
+        assert!(r.min_gap_traffic > 0.5 && r.min_gap_traffic.is_finite());
+        assert_eq!(rec.tracks.len(), 5);
+        let (ego, follower, m) = (&rec.tracks[0], &rec.tracks[3], &rec.tracks[4]);
+        assert!(rec.tracks.iter().all(|t| t.len() == ego.len()));
+        assert_eq!((follower[0].actor_id, m[0].actor_id), (3, 4));
+        let last = ego.len() - 1;
+        assert!(follower[last].x < ego[last].x, "the follower stays behind");
+        let lane2 = Road::default().lane_y(2);
+        let moved = m
+            .iter()
+            .position(|s| (s.y - lane2).abs() < 0.5)
+            .expect("it merges");
+        assert!(
+            m[moved].t > 0.5,
+            "not while the ego is beside it: {}",
+            m[moved].t
+        );
+        let dx = m[moved].x - ego[moved].x;
+        assert!(dx > 5.0, "merged ahead of the ego with room: {dx}");
+        // Without traffic the rollout is the plain one, and a recorder drops the extra tracks.
+        let plain = rollout(&cfg, &scene(5.0, 1), &adv, &ind, Some(&mut rec));
+        assert_eq!(rec.tracks.len(), 3);
+        assert!(plain.min_gap_traffic.is_infinite());
+    }
+
+    #[test]
+    fn contact_with_ambient_traffic_is_a_collision_with_its_id() {
+        let cfg = SimConfig {
+            ego: EgoParams {
+                aeb: false,
+                ..EgoParams::default()
+            },
+            ..SimConfig::default()
+        };
+        let k = cfg.decision_steps();
+        let adv = ActorPlan::constant(k, 2, 0.0);
+        let ind = ActorPlan::constant(k, 8, 0.0);
+        // A car in the next lane swerves into the ego's lane right beside it.
+        let mut cutter = ambient(0.5, 3, 25.0, 25.0);
+        cutter.lane_change = Some((1.0, 2));
+        let mut far_adv = scene(5.0, 1);
+        far_adv.adversary.x = 60.0;
+        let r = rollout_in_traffic(
+            &cfg,
+            &far_adv,
+            &adv,
+            &ind,
+            &[ambient(-60.0, 0, 25.0, 25.0), cutter],
+            None,
+        );
+        // has_room refuses a lane change beside the ego, so no contact happens at all.
+        assert!(r.collision.is_none(), "{:?}", r.collision);
+        // Forced by the tune's drift instead, the swerve hits the ego: pair (0, 4).
+        let mut forced = ambient(0.5, 3, 25.0, 25.0);
+        forced.tune.drift = Some((1.0, Road::default().lane_y(2)));
+        let r = rollout_in_traffic(
+            &cfg,
+            &far_adv,
+            &adv,
+            &ind,
+            &[ambient(-60.0, 0, 25.0, 25.0), forced],
+            None,
+        );
+        let c = r.collision.expect("a collision");
+        assert_eq!((c.a, c.b), (0, 4));
+        assert_eq!(r.min_gap_traffic, 0.0);
     }
 }
