@@ -10,4 +10,4 @@ cargo build --release --quiet
 rm -rf "$data"
 "$bin" generate --seed 0 --scenarios 60 --out "$data"
 "$bin" train --data "$data" --out models/default.mlcp --seed 0 --max-depth 16 --min-samples-leaf 10 \
-    --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.04
+    --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.05

@@ -914,9 +914,15 @@ mod tests {
                 "{family:?}: {busy} of {got} logs have traffic"
             );
         }
-        // The default draws no traffic: the recipe's logs keep exactly three actors.
-        let plain = simulate_family(Family::CutIn, 0, &BehaviourSpace::default()).unwrap();
-        assert_eq!(plain.frame.tracks().len(), 3);
+        // A share of 0 draws no traffic: the logs keep exactly three actors.
+        let none = BehaviourSpace {
+            traffic_share: 0.0,
+            ..BehaviourSpace::default()
+        };
+        for seed in 0..4 {
+            let plain = simulate_family(Family::CutIn, seed, &none).unwrap();
+            assert_eq!(plain.frame.tracks().len(), 3);
+        }
     }
 
     /// Actor 2 drives 8–40 m (bumper to bumper) ahead of actor 1 in its lane at the start.

@@ -31,12 +31,12 @@ pub struct BehaviourSpace {
     pub lateral_safe_scale: f64,
     /// Paths of the `dense` family (dense ordinary traffic: many vehicles in every lane, side
     /// by side with the ego, changing lanes with room, wandering inside their lanes), as a
-    /// multiple of N; 0 (the recipe's value) leaves the family out.
+    /// multiple of N (the recipe: 4, like the other families; 0 leaves the family out).
     pub dense_scale: f64,
     /// Share of the other families' logs (positives and negatives alike) that get background
     /// traffic: `dense_vehicles` vehicles as in a dense scene, placed with room to the scripted
-    /// actors, so that traffic around the ego does not tell the classes apart. 0 (the recipe's
-    /// value) draws nothing, so the recipe's logs are unchanged.
+    /// actors, so that traffic around the ego does not tell the classes apart (the recipe: 0.5;
+    /// 0 draws nothing).
     pub traffic_share: f64,
     /// How many vehicles a dense scene (or a log's background traffic) has beside the three
     /// actors (a count range).
@@ -114,8 +114,8 @@ impl Default for BehaviourSpace {
         BehaviourSpace {
             scale: 4.0,
             lateral_safe_scale: 0.0,
-            dense_scale: 0.0,
-            traffic_share: 0.0,
+            dense_scale: 4.0,
+            traffic_share: 0.5,
             dense_vehicles: [3, 8],
             dense_dv: [-6.0, 6.0],
             dense_wander: [0.0, 0.5],
