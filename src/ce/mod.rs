@@ -96,6 +96,24 @@ pub mod scenarios;
 pub mod search;
 
 pub use config::GenerateConfig;
+
+/// The file in a generated-data directory that holds the settings `generate` ran with.
+pub const CONFIG_FILE: &str = "generate.toml";
+
+/// Whether the data in `dir` were made with settings other than the built-in defaults (its
+/// [`CONFIG_FILE`], seed aside, differs from [`GenerateConfig::default`]); false when the file
+/// is missing (data from before it was written) or unreadable.
+pub fn made_with_custom_config(dir: &std::path::Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(dir.join(CONFIG_FILE)) else {
+        return false;
+    };
+    let Ok(mut used) = GenerateConfig::from_toml(&text) else {
+        return false;
+    };
+    let default = GenerateConfig::default();
+    used.seed = default.seed;
+    used != default
+}
 pub use cost::{Archive, Cost, GridStart};
 pub use dist::{HybridDist, PairDist, SceneDist, WorldPlans};
 pub use error::{ConfigError, OutputError};
@@ -105,6 +123,33 @@ pub use search::{draw_batch, search_pair, Batch, PairSample, SearchOutcome, Side
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_data_directory_says_whether_it_was_made_with_other_settings() {
+        let dir = tempfile::tempdir().unwrap();
+        assert!(!made_with_custom_config(dir.path()), "no file: old data");
+        let mut cfg = GenerateConfig {
+            seed: 9,
+            ..GenerateConfig::default()
+        };
+        let write = |c: &GenerateConfig| {
+            std::fs::write(
+                dir.path().join(CONFIG_FILE),
+                toml::to_string_pretty(c).unwrap(),
+            )
+            .unwrap()
+        };
+        write(&cfg);
+        assert!(
+            !made_with_custom_config(dir.path()),
+            "only the seed differs"
+        );
+        cfg.behaviour.dense_scale = 0.0;
+        write(&cfg);
+        assert!(made_with_custom_config(dir.path()));
+        std::fs::write(dir.path().join(CONFIG_FILE), "not toml [").unwrap();
+        assert!(!made_with_custom_config(dir.path()));
+    }
 
     #[test]
     fn a_default_batch_finds_a_valid_pair() {

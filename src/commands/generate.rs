@@ -73,6 +73,11 @@ pub fn run(ctx: &Ctx, args: &GenerateArgs) -> anyhow::Result<Outcome> {
         std::fs::create_dir_all(dir.join(sub))
             .with_context(|| format!("cannot create {}", dir.join(sub).display()))?;
     }
+    // The exact settings of this run, so that the data say how they were made (`train`'s card
+    // names this file in its generation command when it is not the built-in default).
+    let used = dir.join(crate::ce::CONFIG_FILE);
+    std::fs::write(&used, toml::to_string_pretty(&cfg)?)
+        .with_context(|| format!("cannot write {}", used.display()))?;
     let mut gen = Generation::new(&cfg, dir);
     gen.flush()?;
     gen.run_batches(ctx)?;

@@ -293,8 +293,14 @@ pub(crate) fn data_summary(cfg: &TrainConfig, paths: &[PathMeta], set: &WindowSe
                 .count()
                 .saturating_sub(r.family_paths)
                 / crate::sim::scenario::ScenarioKind::ALL.len();
+            let dir = std::path::Path::new(&cfg.data_dir);
+            let config = if crate::ce::made_with_custom_config(dir) {
+                format!(" --config {}", dir.join(crate::ce::CONFIG_FILE).display())
+            } else {
+                String::new()
+            };
             r.generate = format!(
-                "mlcp-audit generate --seed {seed} --scenarios {scenarios} --out {}",
+                "mlcp-audit generate{config} --seed {seed} --scenarios {scenarios} --out {}",
                 cfg.data_dir
             );
             r

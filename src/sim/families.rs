@@ -102,7 +102,7 @@ struct Script {
     start_t: f64,
     /// The smallest ego–adversary gap, m, a negative of the ordinary kinds may come to.
     min_clear: f64,
-    /// The surrounding traffic (dense scenes only; empty elsewhere).
+    /// The surrounding traffic (dense scenes and background traffic; empty otherwise).
     traffic: Vec<Ambient>,
 }
 
@@ -246,7 +246,7 @@ fn from(cfg: &SimConfig, plan: &mut ActorPlan, t: f64, cell: Option<usize>, acce
 
 fn draw(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Script {
     let mut s = draw_script(family, space, rng);
-    // Background traffic (no draw at a share of 0, so the recipe's logs stay the same).
+    // Background traffic on a share of the logs (no draw at a share of 0).
     if family != Family::Dense && space.traffic_share > 0.0 && rng.gen_bool(space.traffic_share) {
         let placed = scripted_spots(&s);
         let ego_lane = s.cfg.road.lane_of_y(s.scene.ego.y);
@@ -739,10 +739,12 @@ fn dense(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
         )
     };
     let adversary = side(rng, adj);
-    // Half the time the far side stays free near the ego (the third vehicle 40–90 m ahead
-    // or behind), as in light traffic: otherwise only the positives, whose scripts leave it
-    // free, would show a free side.
-    let independent = if rng.gen_bool(0.5) {
+    // A share `dense_far_free` of the scenes (0.5 in the recipe) leave the far side free near
+    // the ego (the third vehicle 40–90 m ahead or behind), as in light traffic: otherwise only
+    // the positives, whose scripts leave it free, would show a free side. No draw at 0, as in
+    // the first dense trials.
+    let free = space.dense_far_free;
+    let independent = if free <= 0.0 || rng.gen_bool(1.0 - free) {
         side(rng, far)
     } else {
         let ahead = if rng.gen_bool(0.5) { 1.0 } else { -1.0 };

@@ -46,6 +46,9 @@ pub struct BehaviourSpace {
     /// Amplitude of the sideways wander inside the lane of half the vehicles of a dense scene
     /// (the ego too), m (capped by the room the lane leaves).
     pub dense_wander: [f64; 2],
+    /// Share of dense scenes whose third vehicle drives 40–90 m away on the ego's far side
+    /// instead of beside the ego (the recipe: 0.5; 0 draws nothing, as in the first trials).
+    pub dense_far_free: f64,
     /// Share of a dense scene's extra vehicles that change lanes (when there is room).
     pub dense_lane_change: f64,
     /// Share of the ordinary, close-pass and plain cut-in draws (near-miss cut-ins included)
@@ -119,6 +122,7 @@ impl Default for BehaviourSpace {
             dense_vehicles: [3, 8],
             dense_dv: [-6.0, 6.0],
             dense_wander: [0.0, 0.5],
+            dense_far_free: 0.5,
             dense_lane_change: 0.3,
             leader_share: 0.0,
             ordinary_dv: [0.0, 4.0],
@@ -206,10 +210,16 @@ impl BehaviourSpace {
                 "behaviour.dense_dv = {dv:?} must be low <= high, low >= -30 m/s"
             ));
         }
-        if !(0.0..=1.0).contains(&self.dense_lane_change)
-            || !(0.0..=1.0).contains(&self.traffic_share)
-        {
-            return Some("behaviour.dense_lane_change and traffic_share must be in 0..=1".into());
+        let shares = [
+            self.dense_lane_change,
+            self.traffic_share,
+            self.dense_far_free,
+        ];
+        if shares.iter().any(|p| !(0.0..=1.0).contains(p)) {
+            return Some(
+                "behaviour.dense_lane_change, traffic_share and dense_far_free must be in 0..=1"
+                    .into(),
+            );
         }
         let dv = self.ordinary_dv;
         if !(dv[0].is_finite() && dv[1].is_finite() && dv[0] <= dv[1] && dv[0] >= -30.0) {

@@ -348,8 +348,9 @@ pub fn rollout(
 }
 
 /// Whether a vehicle at `me` (params `mp`) has room to move into the lane centred at `lane_y`:
-/// no other vehicle in that lane overlaps it along the road or is closer than a second of its
-/// speed (at least 6 m) ahead, or closer behind than 6 m plus 2 s of the speed it closes at.
+/// no other vehicle in that lane overlaps it along the road, none ahead is closer than a second
+/// of its speed (at least 6 m) plus 2 s of the speed it closes on that one at, and none behind
+/// is closer than 6 m plus 2 s of the speed the follower closes at.
 pub fn has_room(
     me: &VehicleState,
     mp: &VehicleParams,

@@ -66,6 +66,14 @@ fn writes_the_generated_data_contract() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // The settings the run used, overrides applied, beside the data.
+    let used = std::fs::read_to_string(dir.path().join("generate.toml")).unwrap();
+    let used = mlcp_audit::ce::GenerateConfig::from_toml(&used).unwrap();
+    assert_eq!((used.seed, used.run.batches), (4, 2));
+    assert!(
+        mlcp_audit::ce::made_with_custom_config(dir.path()),
+        "--batches 2 is not the default"
+    );
     let df = read_paths(dir.path());
     let names: Vec<&str> = df.get_column_names().iter().map(|s| s.as_str()).collect();
     assert_eq!(
