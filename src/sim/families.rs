@@ -417,18 +417,22 @@ fn close_pass(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
     }
 }
 
+/// An ego speed: from `congestion_speed` with probability `congestion_share`, else from
+/// `ego_speed`.
+fn free_or_congested_speed(space: &BehaviourSpace, rng: &mut StdRng) -> f64 {
+    let congested = rng.gen_bool(space.congestion_share);
+    let range = if congested {
+        space.congestion_speed
+    } else {
+        space.ego_speed
+    };
+    pick(rng, range)
+}
+
 /// Ordinary traffic: lane changes into the ego's lane with room to spare, the ego's own lane
 /// change into a free lane, or stop-and-go following in congestion.
 fn ordinary(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
-    let congested = rng.gen_bool(space.congestion_share);
-    let ego_v = pick(
-        rng,
-        if congested {
-            space.congestion_speed
-        } else {
-            space.ego_speed
-        },
-    );
+    let ego_v = free_or_congested_speed(space, rng);
     let mut cfg = base_cfg(space, rng, ego_v);
     let (ego_lane, adj, outer) = lanes(rng);
     let k = cfg.decision_steps();
@@ -693,15 +697,7 @@ fn fill_traffic(
 /// The SUMO-like scene the three-actor families lack: many vehicles near the ego, none of
 /// them dangerous.
 fn dense(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
-    let congested = rng.gen_bool(space.congestion_share);
-    let ego_v = pick(
-        rng,
-        if congested {
-            space.congestion_speed
-        } else {
-            space.ego_speed
-        },
-    );
+    let ego_v = free_or_congested_speed(space, rng);
     let mut cfg = base_cfg(space, rng, ego_v);
     let (ego_lane, adj, _) = lanes(rng);
     let far = if adj > ego_lane {
