@@ -187,14 +187,17 @@ def save(out, name, split, kind, scn, tracks, truth, formats=("csv", "mcap")):
     }
 
 
-def produce(label, count, make, seed0, out, kind, log, only=None, formats=("csv", "mcap")):
+def produce(label, count, make, seed0, out, kind, log, only=None, formats=("csv", "mcap"),
+            every=4):
+    """Makes `count` logs; every `every`-th one (k % every == every - 1) goes to the validation
+    split, the rest to the reported one, unless `only` names a split for all."""
     rows, seed, k = [], seed0, 0
     while k < count:
         seed += 1
         got = make(seed)
         if got is None:
             continue
-        split = only or ("validation" if k % 4 == 3 else "reported")
+        split = only or ("validation" if k % every == every - 1 else "reported")
         rows.append(save(out, f"{label}_{k:02d}", split, kind, *got, formats=formats))
         log(f"{label}_{k:02d} seed {seed}: {kind} {rows[-1]['collision_t'] or rows[-1]['min_gap_m']}")
         k += 1
@@ -210,6 +213,9 @@ def main():
                     help="every log in the validation split (an extra corpus for choosing only)")
     ap.add_argument("--mcap-only", action="store_true",
                     help="write no CSV copies (the `log` column names the MCAP)")
+    ap.add_argument("--ordinary-only", type=int, metavar="N",
+                    help="only N ordinary-traffic logs, alternately validation and reported (a "
+                         "corpus long enough to measure false alerts per hour)")
     a = ap.parse_args()
     only = "validation" if a.all_validation else None
     formats = ("mcap",) if a.mcap_only else ("csv", "mcap")
@@ -220,7 +226,11 @@ def main():
     n = lambda c: max(1, round(c * a.scale))  # noqa: E731
     log = lambda s: print(s, flush=True)  # noqa: E731
     rows = []
-    for i, fam in enumerate(COLLISIONS):
+    if a.ordinary_only:
+        rows += produce("ordinary", a.ordinary_only, lambda s: ordinary_run(s, work),
+                        a.seed * 1_000_000 + 900_000, a.out, "ordinary", log, only, formats,
+                        every=2)
+    for i, fam in enumerate(COLLISIONS if not a.ordinary_only else ()):
         base = a.seed * 1_000_000 + i * 100_000
         rows += produce(f"{fam}_collision", n(COLLISIONS[fam]),
                         lambda s, f=fam: collision_run(f, s, work), base, a.out, "collision", log,
@@ -228,10 +238,11 @@ def main():
         rows += produce(f"{fam}_near_miss", n(NEAR_MISSES[fam]),
                         lambda s, f=fam: near_miss_run(f, s, work), base + 50_000, a.out, "near_miss", log,
                         only, formats)
-    rows += produce("close_pass_near_miss", n(CLOSE_PASSES), lambda s: close_pass_run(s, work),
-                    a.seed * 1_000_000 + 800_000, a.out, "near_miss", log, only, formats)
-    rows += produce("ordinary", n(ORDINARY), lambda s: ordinary_run(s, work),
-                    a.seed * 1_000_000 + 900_000, a.out, "ordinary", log, only, formats)
+    if not a.ordinary_only:
+        rows += produce("close_pass_near_miss", n(CLOSE_PASSES), lambda s: close_pass_run(s, work),
+                        a.seed * 1_000_000 + 800_000, a.out, "near_miss", log, only, formats)
+        rows += produce("ordinary", n(ORDINARY), lambda s: ordinary_run(s, work),
+                        a.seed * 1_000_000 + 900_000, a.out, "ordinary", log, only, formats)
     with open(os.path.join(a.out, "truth.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, FIELDS, extrasaction="ignore", lineterminator="\n")
         w.writeheader()

@@ -35,10 +35,14 @@ pub enum Family {
     Ordinary,
     LateralSafe,
     Dense,
+    SeveralAdversaries,
+    NearMissSeveral,
 }
 
 impl Family {
-    pub const ALL: [Family; 10] = [
+    /// Every family, in seed order: a new family goes at the end, so that the others keep
+    /// their seeds (`ce::families::FAMILY_SEED_BASE`).
+    pub const ALL: [Family; 12] = [
         Family::CutIn,
         Family::CutInBrake,
         Family::PushedCutIn,
@@ -49,6 +53,8 @@ impl Family {
         Family::Ordinary,
         Family::LateralSafe,
         Family::Dense,
+        Family::SeveralAdversaries,
+        Family::NearMissSeveral,
     ];
 
     /// Snake-case name.
@@ -64,6 +70,8 @@ impl Family {
             Family::Ordinary => "ordinary",
             Family::LateralSafe => "lateral_safe",
             Family::Dense => "dense",
+            Family::SeveralAdversaries => "several_adversaries",
+            Family::NearMissSeveral => "near_miss_several",
         }
     }
 
@@ -71,7 +79,11 @@ impl Family {
     pub fn collides(self) -> bool {
         matches!(
             self,
-            Family::CutIn | Family::CutInBrake | Family::PushedCutIn | Family::EgoRearEnd
+            Family::CutIn
+                | Family::CutInBrake
+                | Family::PushedCutIn
+                | Family::EgoRearEnd
+                | Family::SeveralAdversaries
         )
     }
 }
@@ -141,7 +153,7 @@ fn accept(family: Family, space: &BehaviourSpace, s: &Script, r: &RolloutResult)
         && (space.near_miss_gap[0]..=space.near_miss_gap[1]).contains(&r.min_gap_adversary);
     match family {
         f if f.collides() => hit,
-        Family::NearMissCutIn | Family::NearMissRearEnd => near,
+        Family::NearMissCutIn | Family::NearMissRearEnd | Family::NearMissSeveral => near,
         Family::ClosePass => {
             r.collision.is_none()
                 && r.min_gap_t > s.start_t
@@ -272,6 +284,92 @@ fn draw_script(family: Family, space: &BehaviourSpace, rng: &mut StdRng) -> Scri
         Family::Ordinary => ordinary(space, rng),
         Family::LateralSafe => lateral_safe(space, rng),
         Family::Dense => dense(space, rng),
+        Family::SeveralAdversaries => several(space, rng),
+        Family::NearMissSeveral => {
+            let mut s = several(space, rng);
+            s.cfg.ego.aeb = rng.gen_bool(0.7);
+            s
+        }
+    }
+}
+
+/// Several adversaries: the third vehicle acts too, and the adversary's cut-in decides the
+/// outcome (a collision, or a near miss in [`Family::NearMissSeveral`]). Three kinds, drawn
+/// evenly:
+/// - **two cut-ins from both sides**: the third vehicle cuts in from the ego's other side
+///   1–4 s before the adversary (at 1 m/s or more sideways), 8–25 m ahead of the ego, and
+///   the ego slows for it;
+/// - **a line of cut-ins**: the same from the adversary's own lane, ahead of it (two cars
+///   merging one after the other);
+/// - **a braking leader and a cut-in into the gap**: the third vehicle leads the ego and
+///   brakes at 1–4 m/s² for 1–4 s around the time the adversary cuts in between them; the
+///   adversary brakes behind it.
+///
+/// The adversary's gap, speed, timing and lateral speed come from the cut-in ranges.
+fn several(space: &BehaviourSpace, rng: &mut StdRng) -> Script {
+    let ego_v = pick(rng, space.ego_speed);
+    let mut cfg = base_cfg(space, rng, ego_v);
+    let (ego_lane, adj, _) = lanes(rng);
+    let other = if adj > ego_lane {
+        ego_lane - 1
+    } else {
+        ego_lane + 1
+    };
+    let k = cfg.decision_steps();
+    let (l0, l1, l2) = (len(&cfg, 0), len(&cfg, 1), len(&cfg, 2));
+    let adv_v = (ego_v + pick(rng, space.cut_in_dv)).max(1.0);
+    let t0 = pick(rng, space.start_t);
+    let gap = pick(rng, space.cut_in_gap);
+    let centre = 0.5 * (l0 + l1) + gap;
+    let adv_x = centre - (adv_v - ego_v) * t0;
+    let mut adv = ActorPlan::constant(k, 2 * adj, 0.0);
+    from(&cfg, &mut adv, t0, Some(2 * ego_lane), None);
+    let kind = rng.gen_range(0..3);
+    let (independent, ind) = if kind < 2 {
+        // The first cut-in, 8–25 m (bumper gap) ahead of the ego when it starts.
+        let lane = if kind == 0 { other } else { adj };
+        let t1 = (t0 - pick(rng, [1.0, 4.0])).max(0.5);
+        // At 1 m/s or more, so that the first lane change is well under way at the second.
+        cfg.actors[2].lat_speed = Some(pick(rng, [1.0, space.lat_speed[1].max(1.0)]));
+        let mut v = (ego_v + pick(rng, [-2.0, 3.0])).max(1.0);
+        let room = pick(rng, [8.0, 25.0]);
+        let mut x = 0.5 * (l0 + l2) + room - (v - ego_v) * t1;
+        if kind == 1 {
+            // Ahead of the adversary in its lane and pulling away from it.
+            v = v.max(adv_v + pick(rng, [0.0, 2.0]));
+            x = x.max(adv_x + 0.5 * (l1 + l2) + pick(rng, [4.0, 15.0]));
+        }
+        let mut plan = ActorPlan::constant(k, 2 * lane, 0.0);
+        from(&cfg, &mut plan, t1, Some(2 * ego_lane), None);
+        (start(&cfg, lane, x, v), plan)
+    } else {
+        // The leader, far enough ahead for the adversary to fit into the gap.
+        let h = pick(rng, space.headway).max(1.0);
+        cfg.ego.headway = h;
+        let x = (0.5 * (l0 + l2) + h * ego_v + cfg.ego.min_gap)
+            .max(centre + 0.5 * (l1 + l2) + pick(rng, [3.0, 15.0]));
+        let mut plan = ActorPlan::constant(k, 2 * ego_lane, 0.0);
+        let tb = (t0 + pick(rng, [-1.0, 1.0])).max(0.5);
+        let hold = pick(rng, [1.0, 4.0]);
+        from(&cfg, &mut plan, tb, None, Some(-pick(rng, [1.0, 4.0])));
+        from(&cfg, &mut plan, tb + hold, None, Some(0.0));
+        let ta = t0 + pick(rng, space.reaction).min(1.5);
+        from(&cfg, &mut adv, ta, None, Some(-pick(rng, space.brake)));
+        (start(&cfg, ego_lane, x, ego_v), plan)
+    };
+    let scene = Scene {
+        ego: start(&cfg, ego_lane, 0.0, ego_v),
+        adversary: start(&cfg, adj, adv_x, adv_v),
+        independent,
+    };
+    Script {
+        cfg,
+        scene,
+        adversary: adv,
+        independent: ind,
+        start_t: step_at(&cfg, t0) as f64 * cfg.decision_dt,
+        min_clear: ORDINARY_CLEAR,
+        traffic: Vec::new(),
     }
 }
 
@@ -879,6 +977,66 @@ mod tests {
         );
         assert!(changes >= 5, "{changes} lane changes");
         assert!(wandering >= 3, "{wandering} egos wander");
+    }
+
+    #[test]
+    fn several_adversaries_act_together_and_the_adversary_decides_the_outcome() {
+        let space = BehaviourSpace::default();
+        let lane_w = 3.0; // the narrowest drawn lane
+        for family in [Family::SeveralAdversaries, Family::NearMissSeveral] {
+            let (mut logs, mut second_cut_in, mut braking_leader) = (0, 0, 0);
+            for seed in 0..24 {
+                let Some(log) = simulate_family(family, seed, &space) else {
+                    continue;
+                };
+                logs += 1;
+                match log.collision_t {
+                    Some(t) => assert!(family.collides() && t >= MIN_CONTACT_T, "{seed}"),
+                    None => assert!(
+                        !family.collides()
+                            && (space.near_miss_gap[0]..=space.near_miss_gap[1])
+                                .contains(&log.min_gap),
+                        "{seed}: gap {}",
+                        log.min_gap
+                    ),
+                }
+                let ego = log.frame.track(0).unwrap();
+                let adv = log.frame.track(1).unwrap();
+                let third = log.frame.track(2).unwrap();
+                let lane = |y: f64, e: f64| (y - e).abs() < 0.5 * lane_w;
+                // The adversary moves over towards the ego (a side-swipe may end its cut-in
+                // before it reaches the ego's lane): its cut-in decides.
+                let (na, ne) = (adv.y.len() - 1, ego.y.len() - 1);
+                let toward = |tr: &crate::frame::ActorTrack, n: usize| {
+                    (tr.y[0] - ego.y[0]).abs() - (tr.y[n] - ego.y[n.min(ne)]).abs()
+                };
+                assert!(
+                    toward(&adv, na) > 0.5,
+                    "{seed}: the adversary stays in its lane"
+                );
+                let n = third.y.len() - 1;
+                let started_beside = !lane(third.y[0], ego.y[0]);
+                // Moving over towards the ego's lane by a metre or more (a slow lane change
+                // may not have ended at the contact).
+                if started_beside && toward(&third, n) > 1.0 {
+                    second_cut_in += 1;
+                } else {
+                    // Else the leader in the ego's lane, which slows down.
+                    assert!(!started_beside, "{seed}: the third vehicle did nothing");
+                    let slowest = third.vx.iter().cloned().fold(f64::MAX, f64::min);
+                    assert!(
+                        slowest < third.vx[0] - 0.5,
+                        "{seed}: the leader never brakes"
+                    );
+                    braking_leader += 1;
+                }
+            }
+            assert!(logs >= 18, "{family:?}: only {logs} of 24 seeds gave a log");
+            assert!(
+                second_cut_in >= 4 && braking_leader >= 3,
+                "{family:?}: {second_cut_in} second cut-ins, {braking_leader} braking leaders"
+            );
+        }
     }
 
     #[test]

@@ -33,6 +33,11 @@ pub struct BehaviourSpace {
     /// by side with the ego, changing lanes with room, wandering inside their lanes), as a
     /// multiple of N (the recipe: 4, like the other families; 0 leaves the family out).
     pub dense_scale: f64,
+    /// Paths of each of the `several_adversaries` family (a second vehicle acts too: two
+    /// cut-ins, from both sides or one lane, or a leader braking while the adversary cuts into
+    /// the gap; the adversary's cut-in collides) and its near-miss twin `near_miss_several`, as
+    /// a multiple of N. 0 leaves both out.
+    pub several_scale: f64,
     /// Share of the other families' logs (positives and negatives alike) that get background
     /// traffic: `dense_vehicles` vehicles as in a dense scene, placed with room to the scripted
     /// actors, so that traffic around the ego does not tell the classes apart (the recipe: 0.5;
@@ -118,6 +123,7 @@ impl Default for BehaviourSpace {
             scale: 4.0,
             lateral_safe_scale: 0.0,
             dense_scale: 4.0,
+            several_scale: 0.0,
             traffic_share: 0.5,
             dense_vehicles: [3, 8],
             dense_dv: [-6.0, 6.0],
@@ -195,8 +201,17 @@ impl BehaviourSpace {
                     .into(),
             );
         }
-        if !(self.scale >= 0.0 && self.lateral_safe_scale >= 0.0 && self.dense_scale >= 0.0) {
-            return Some("behaviour.scale, lateral_safe_scale and dense_scale must be >= 0".into());
+        let scales = [
+            self.scale,
+            self.lateral_safe_scale,
+            self.dense_scale,
+            self.several_scale,
+        ];
+        if !scales.iter().all(|&x| x >= 0.0) {
+            return Some(
+                "behaviour.scale, lateral_safe_scale, dense_scale and several_scale must be >= 0"
+                    .into(),
+            );
         }
         let n = self.dense_vehicles;
         if n[0] > n[1] || n[1] > 40 {
@@ -281,6 +296,8 @@ impl BehaviourSpace {
         let scale = match family {
             super::families::Family::LateralSafe => self.lateral_safe_scale,
             super::families::Family::Dense => self.dense_scale,
+            super::families::Family::SeveralAdversaries
+            | super::families::Family::NearMissSeveral => self.several_scale,
             _ => self.scale,
         };
         (scale * scenarios as f64).round() as usize
