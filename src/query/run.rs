@@ -52,7 +52,11 @@ pub fn query(
             available: listing(),
         });
     }
-    let chosen = choose(frame, scorer, s, &s.fault)?;
+    // Conditioned once, as `scan` conditions the whole log: the selection (collisions, events)
+    // and the timeline below see the same smoothed tracks as the scan's windows.
+    s.scan.validate()?;
+    let whole = condition_frame(frame, &s.scan.conditioning).map_err(ScanError::Condition)?;
+    let chosen = choose(frame, &whole, scorer, s, &s.fault)?;
     if let Some(a) = s.actor.filter(|&a| a == chosen.ego_id) {
         return Err(QueryError::ActorIsEgo {
             id: a,
@@ -69,12 +73,11 @@ pub fn query(
         ..s.scan.clone()
     };
     settings.validate()?;
-    // Conditioned as `scan` conditions the whole log, then cut: the timeline's scores, gaps and
-    // fault windows are computed from the same smoothed tracks as the scan's windows (cutting
-    // first would smooth the cut's ends differently; not conditioning would score raw tracks).
-    // The cut reaches `road::CONTEXT_S` beyond the window on both sides, so the road frame
-    // built from it is the whole log's there.
-    let whole = condition_frame(frame, &settings.conditioning).map_err(ScanError::Condition)?;
+    // The whole conditioned log, then cut: the timeline's scores, gaps and fault windows are
+    // computed from the same smoothed tracks as the scan's windows (cutting first would smooth
+    // the cut's ends differently; not conditioning would score raw tracks). The cut reaches
+    // `road::CONTEXT_S` beyond the window on both sides, so the road frame built from it is the
+    // whole log's there.
     let cut_frame = whole.frame.cut(
         Some(w0 - before - crate::road::CONTEXT_S),
         Some(w1 + CUT_AFTER_S.max(crate::road::CONTEXT_S)),

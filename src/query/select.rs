@@ -4,9 +4,10 @@
 
 use super::report::{Moment, MomentKind};
 use super::{QueryError, QuerySettings};
+use crate::condition::Conditioned;
 use crate::fault::FaultConfig;
 use crate::frame::TrajectoryFrame;
-use crate::scan::{scan_frame, EgoChoice, Event, EventKind, WindowScorer};
+use crate::scan::{scan_conditioned, EgoChoice, Event, EventKind, WindowScorer};
 use rayon::prelude::*;
 
 /// What the user asked for.
@@ -58,15 +59,11 @@ pub fn egos(frame: &TrajectoryFrame, ego: Option<u64>) -> Result<Vec<u64>, Query
 }
 
 /// Every collision `scan` would report, in time order: the first contact of each ego–other pair
-/// (each unordered pair once when every vehicle is an ego).
-pub fn collisions(frame: &TrajectoryFrame, egos: &[u64], step_s: f64) -> Vec<Contact> {
-    // As `scan` sees them (issue 12): on the conditioned frame, mere contacts left out.
-    let cfg = crate::condition::ConditionConfig::default();
-    let Ok(conditioned) = crate::condition::condition_frame(frame, &cfg) else {
-        return Vec::new();
-    };
+/// (each unordered pair once when every vehicle is an ego), found as `scan` finds them (issue
+/// 12): on the conditioned frame (`conditioned`, the one the query scans), mere contacts left out.
+pub fn collisions(conditioned: &TrajectoryFrame, egos: &[u64], step_s: f64) -> Vec<Contact> {
     let touch = crate::scan::contact::ContactConfig::default();
-    let tracks = conditioned.frame.tracks();
+    let tracks = conditioned.tracks();
     let pairs: Vec<(usize, usize)> = tracks
         .iter()
         .enumerate()
@@ -103,17 +100,19 @@ pub fn collisions(frame: &TrajectoryFrame, egos: &[u64], step_s: f64) -> Vec<Con
     out
 }
 
-/// Resolves the selection (see the module docs).
+/// Resolves the selection (see the module docs) in `frame`, conditioned as `scan` conditions it
+/// (`conditioned`).
 pub fn choose(
     frame: &TrajectoryFrame,
+    conditioned: &Conditioned,
     scorer: &dyn WindowScorer,
     s: &QuerySettings,
     fault: &FaultConfig,
 ) -> Result<Chosen, QueryError> {
     match s.selection {
         Selection::At(t) => at_time(frame, t, s),
-        Selection::Collision(n) => nth_collision(frame, n, s),
-        Selection::Event(n) => nth_event(frame, n, scorer, s, fault),
+        Selection::Collision(n) => nth_collision(frame, &conditioned.frame, n, s),
+        Selection::Event(n) => nth_event(frame, conditioned, n, scorer, s, fault),
     }
 }
 
@@ -150,11 +149,12 @@ fn at_time(frame: &TrajectoryFrame, t: f64, s: &QuerySettings) -> Result<Chosen,
 
 fn nth_collision(
     frame: &TrajectoryFrame,
+    conditioned: &TrajectoryFrame,
     n: usize,
     s: &QuerySettings,
 ) -> Result<Chosen, QueryError> {
     let egos = egos(frame, s.ego)?;
-    let all = collisions(frame, &egos, s.scan.contact_step_s);
+    let all = collisions(conditioned, &egos, s.scan.contact_step_s);
     let Some(c) = n.checked_sub(1).and_then(|i| all.get(i)) else {
         return Err(QueryError::NoSuchCollision {
             n,
@@ -202,6 +202,7 @@ pub fn event_moment(e: &Event, lead_s: f64) -> f64 {
 
 fn nth_event(
     frame: &TrajectoryFrame,
+    conditioned: &Conditioned,
     n: usize,
     scorer: &dyn WindowScorer,
     s: &QuerySettings,
@@ -214,7 +215,8 @@ fn nth_event(
     if let Some(id) = s.ego {
         egos(frame, Some(id))?;
     }
-    let scan = scan_frame(frame, scorer, &settings, fault)?;
+    settings.validate()?;
+    let scan = scan_conditioned(conditioned, scorer, &settings, fault)?;
     let count = scan.events.len();
     let Some(e) = n.checked_sub(1).and_then(|i| scan.events.get(i)) else {
         return Err(QueryError::NoSuchEvent {
