@@ -6,7 +6,7 @@ use crate::features::{FeatureSpec, STEP_FEATURES};
 use crate::mlcp::card::{SlidingNegatives, SlidingPositives};
 use crate::mlcp::data::{
     add_to_train_part, condition_paths, data_hash, read_paths, sliding_negatives, windows_from,
-    WindowSet,
+    windows_of_label, WindowSet,
 };
 use crate::mlcp::seq_training::{train_family, Family};
 use crate::mlcp::split::Part;
@@ -379,7 +379,8 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
         Some(h) => {
             let n = (h / args.step).round() as usize;
             let leads: Vec<f64> = (1..=n).map(|k| args.lead + k as f64 * args.step).collect();
-            let sets = windows_from(&conditioned, &args.data, &paths, &spec, &leads)?;
+            // The collision paths only: the others give no positive window.
+            let sets = windows_of_label(&conditioned, &args.data, &paths, &spec, &leads, 1)?;
             let mut extra = WindowSet {
                 lead_s: args.lead,
                 n_features: set.n_features,

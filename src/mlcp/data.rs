@@ -346,12 +346,39 @@ pub fn windows_from(
     spec: &FeatureSpec,
     leads: &[f64],
 ) -> Result<Vec<WindowSet>, DataError> {
+    windows_of(conditioned, dir, paths, spec, leads, None)
+}
+
+/// [`windows_from`] for the paths labelled `label` only (the others are not read and not
+/// counted as skipped); `path_index` still indexes all of `paths`.
+pub fn windows_of_label(
+    conditioned: &[crate::condition::Conditioned],
+    dir: &Path,
+    paths: &[PathMeta],
+    spec: &FeatureSpec,
+    leads: &[f64],
+    label: u8,
+) -> Result<Vec<WindowSet>, DataError> {
+    windows_of(conditioned, dir, paths, spec, leads, Some(label))
+}
+
+fn windows_of(
+    conditioned: &[crate::condition::Conditioned],
+    dir: &Path,
+    paths: &[PathMeta],
+    spec: &FeatureSpec,
+    leads: &[f64],
+    label: Option<u8>,
+) -> Result<Vec<WindowSet>, DataError> {
     let nf = spec.n_features();
     debug_assert_eq!(conditioned.len(), paths.len());
     let per_path: Result<Vec<Vec<Option<Window>>>, DataError> = paths
         .par_iter()
         .zip(conditioned.par_iter())
         .map(|(p, c)| {
+            if label.is_some_and(|l| l != p.label) {
+                return Ok(Vec::new());
+            }
             let path = dir.join(&p.file);
             let cfg = ConditionConfig::default();
             let ego = actor(c, EGO_ID, "ego", &path)?;
@@ -634,6 +661,26 @@ mod tests {
         };
         let one = rows(&every_1);
         assert!(rows(&every_2).iter().all(|r| one.contains(r)));
+    }
+
+    /// Windows of one label are those rows of all windows, nothing else: the other paths are
+    /// neither read nor counted as skipped, and `path_index` indexes all paths.
+    #[test]
+    fn windows_of_one_label_are_the_rows_of_that_label() {
+        let (dir, paths, c) = synthetic_data();
+        let spec = FeatureSpec::default();
+        let leads = [1.0, 1.2];
+        let all = windows_from(&c, dir.path(), &paths, &spec, &leads).unwrap();
+        let pos = windows_of_label(&c, dir.path(), &paths, &spec, &leads, 1).unwrap();
+        assert_eq!(all.len(), pos.len());
+        for (a, p) in all.iter().zip(&pos) {
+            let want = a.subset(|i| a.y[i] == 1);
+            assert!(!p.is_empty() && p.y.iter().all(|&y| y == 1));
+            assert_eq!((&p.x, &p.path_index), (&want.x, &want.path_index));
+            assert!(p.path_index.iter().all(|&i| paths[i].label == 1));
+            let skipped_pos = paths.iter().filter(|m| m.label == 1).count() - p.len();
+            assert_eq!(p.skipped, skipped_pos);
+        }
     }
 
     #[test]

@@ -156,6 +156,9 @@ pub fn score(
         all.add(&r);
         rows.push(row);
     }
+    // A corpus of ordinary traffic only has no collision to recall (NaN, shown as `–`, not 0).
+    all.recall_1s = ratio(all.alerted_1s, all.collisions);
+    all.recall_3s = ratio(all.alerted_3s, all.collisions);
     rows.push(all);
     let ord = group(&|l: &CorpusLog| l.truth.kind == "ordinary")?;
     Ok(ScorerResult {
@@ -348,6 +351,40 @@ mod tests {
             },
             frame,
         }
+    }
+
+    /// A corpus of ordinary traffic only (validation/sumo-ordinary): false alerts are counted,
+    /// and recall is undefined (NaN, shown as `–`), never a recall of 0.
+    #[test]
+    fn an_ordinary_only_corpus_has_no_recall_but_counts_false_alerts() {
+        let (_, safe) = cut_in_and_ordinary();
+        let logs = vec![log("ordinary", "ordinary", safe, None)];
+        let sweep = Sweep {
+            mlcp_thresholds: vec![0.5],
+            ttc_horizons_s: vec![2.5],
+            ttc_default_s: 2.5,
+        };
+        let labels = Labels {
+            part: "validation",
+            format: "csv",
+            model: "ttc",
+        };
+        let r = run(
+            &logs,
+            &TtcRule::default(),
+            0.5,
+            &sweep,
+            &labels,
+            &FaultConfig::default(),
+        )
+        .unwrap();
+        for side in &r.side_by_side {
+            assert_eq!(side.families.len(), 1, "only `all`");
+            assert!(side.all().recall_1s.is_nan() && side.all().recall_3s.is_nan());
+            assert_eq!(side.ordinary_logs, 1);
+            assert!(side.false_alerts_per_hour.is_finite());
+        }
+        assert!(r.curve.iter().all(|p| p.recall_1s.is_nan()));
     }
 
     /// A cut-in collision the TTC rule alerts ≥ 1 s ahead, a near miss that passes 2 m to the

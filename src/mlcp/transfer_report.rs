@@ -165,6 +165,9 @@ fn xy(p: &CurvePoint) -> Option<(f64, f64)> {
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, t: &Transfer) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
+    if !t.curve.iter().any(|p| xy(p).is_some()) {
+        return draw_false_alerts(root, t);
+    }
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!(
@@ -222,6 +225,78 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, t: &Transfer) -> Resul
         Some(("sans-serif", 16)),
     )
     .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// For a corpus without collisions (ordinary traffic only), where recall is undefined: false
+/// alerts per hour against the MLCP's threshold (left) and the TTC rule's horizon (right).
+fn draw_false_alerts<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    t: &Transfer,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let hours = t.side_by_side.first().map_or(0.0, |r| r.ordinary_hours);
+    let root = root
+        .titled(
+            &format!(
+                "SUMO corpus ({} part, {:.1} h of ordinary traffic): false alerts per hour",
+                t.part, hours
+            ),
+            ("sans-serif", 24),
+        )
+        .map_err(e)?;
+    let panels = root.split_evenly((1, 2));
+    for (area, (scorer, color, x_desc)) in panels.iter().zip([
+        (CurveScorer::Mlcp, BLUE, "MLCP alert threshold"),
+        (CurveScorer::Ttc, RED, "TTC rule horizon (s)"),
+    ]) {
+        let pts: Vec<(f64, f64)> = t
+            .curve
+            .iter()
+            .filter(|p| p.scorer == scorer && p.false_alerts_per_hour.is_finite())
+            .map(|p| (p.threshold, p.false_alerts_per_hour))
+            .collect();
+        let (x0, x1) = pts
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+        let (x0, x1) = if x0 < x1 { (x0, x1) } else { (0.0, 1.0) };
+        // Log scale from a tenth of an alert per hour (0 drawn there).
+        let y1 = pts.iter().map(|p| p.1).fold(1.0, f64::max) * 1.5;
+        let floor = 0.1;
+        let mut chart = ChartBuilder::on(area)
+            .margin(20)
+            .x_label_area_size(50)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, (floor..y1).log_scale())
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc("false alerts / h (0 drawn at 0.1)")
+            .axis_desc_style(("sans-serif", 18))
+            .label_style(("sans-serif", 15))
+            .draw()
+            .map_err(e)?;
+        let line: Vec<(f64, f64)> = pts.iter().map(|&(x, y)| (x, y.max(floor))).collect();
+        chart
+            .draw_series(LineSeries::new(line.clone(), color.stroke_width(3)))
+            .map_err(e)?;
+        chart
+            .draw_series(line.into_iter().map(|p| Circle::new(p, 4, color.filled())))
+            .map_err(e)?;
+        // The side-by-side table's operating point.
+        let side = t.side_by_side.iter().find(|r| match scorer {
+            CurveScorer::Mlcp => r.scorer.starts_with("mlcp"),
+            CurveScorer::Ttc => !r.scorer.starts_with("mlcp"),
+        });
+        if let Some(r) = side.filter(|r| r.false_alerts_per_hour.is_finite()) {
+            let p = (r.threshold, r.false_alerts_per_hour.max(floor));
+            chart
+                .draw_series(std::iter::once(Cross::new(p, 10, color.stroke_width(3))))
+                .map_err(e)?;
+        }
+    }
     root.present().map_err(e)?;
     Ok(())
 }
@@ -295,6 +370,49 @@ mod tests {
         assert!(std::fs::read_to_string(dir.join("curve.svg"))
             .unwrap()
             .contains("<svg"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Without collisions (an ordinary-traffic corpus) the plot shows false alerts per hour
+    /// against each scorer's threshold, not an empty recall chart.
+    #[test]
+    fn an_ordinary_only_corpus_plots_false_alerts_per_hour() {
+        let point = |scorer, threshold, fa| CurvePoint {
+            scorer,
+            threshold,
+            recall_1s: f64::NAN,
+            recall_3s: f64::NAN,
+            near_misses_alerted: 0,
+            near_misses: 0,
+            false_alerts_per_hour: fa,
+        };
+        let t = Transfer {
+            part: "validation".into(),
+            format: "mcap".into(),
+            n_logs: 3,
+            model: "m".into(),
+            side_by_side: vec![result("mlcp", 0), result("ttc<2.5s", 0)],
+            curve: vec![
+                point(CurveScorer::Mlcp, 0.2, 19.7),
+                point(CurveScorer::Mlcp, 0.4, 2.3),
+                point(CurveScorer::Mlcp, 0.6, 0.0),
+                point(CurveScorer::Ttc, 2.0, 1.0),
+                point(CurveScorer::Ttc, 2.5, 3.3),
+            ],
+            mlcp_recall_at_ttc_near_miss_rate: f64::NAN,
+            ttc_recall_1s: f64::NAN,
+        };
+        let dir = std::env::temp_dir().join(format!("transfer_fa_plot_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        plot_curve(&t, &dir.join("curve")).unwrap();
+        assert!(std::fs::metadata(dir.join("curve.png")).unwrap().len() > 1000);
+        let svg = std::fs::read_to_string(dir.join("curve.svg")).unwrap();
+        assert!(
+            svg.contains("false alerts per hour"),
+            "the false-alert panels"
+        );
+        assert!(svg.contains("TTC rule horizon"));
+        assert!(!svg.contains("recall vs near misses"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -15,6 +15,8 @@ type Row = HashMap<String, String>;
 
 /// The corpus of the tests but the extra one's.
 const MAIN: &str = "validation/sumo";
+/// The long ordinary-traffic corpus (truth and checksums committed, logs rebuilt with SUMO).
+const ORDINARY: &str = "validation/sumo-ordinary";
 
 fn corpus_at(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
@@ -220,4 +222,78 @@ fn eval_transfer_names_a_missing_corpus() {
     let o = w.run(&["eval", "--experiment", "transfer", "--corpus", "nowhere"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("nowhere/truth.csv"), "{}", stderr(&o));
+}
+
+/// The long ordinary-traffic corpus (`validation/sumo-ordinary/`, built by
+/// `build_corpus.py --seed 31 --ordinary-only 360 --mcap-only`): its truth and checksums are
+/// committed, its 40 MB of logs are not. Truth: 360 collision-free ordinary logs of about
+/// 60 s, alternately validation and reported, three hours each; every log is checksummed.
+#[test]
+fn the_ordinary_corpus_truth_and_checksums_are_committed() {
+    let truth = truth_of(ORDINARY);
+    assert_eq!(truth.len(), 360);
+    let sums = std::fs::read_to_string(corpus_at(ORDINARY).join("SHA256SUMS")).unwrap();
+    let listed: BTreeSet<&str> = sums
+        .lines()
+        .filter_map(|l| l.split_whitespace().nth(1))
+        .collect();
+    for split in ["validation", "reported"] {
+        let part: Vec<&Row> = truth.iter().filter(|t| t["split"] == split).collect();
+        assert_eq!(part.len(), 180, "{split}");
+        let hours: f64 = part.iter().map(|t| num(t, "duration_s")).sum::<f64>() / 3600.0;
+        assert!((2.9..3.1).contains(&hours), "{split}: {hours} h");
+    }
+    for t in &truth {
+        assert_eq!(
+            (t["family"].as_str(), t["kind"].as_str()),
+            ("ordinary", "ordinary")
+        );
+        assert!(t["collision_t"].is_empty(), "{}", t["log"]);
+        assert!(
+            listed.contains(t["mcap"].as_str()),
+            "{} has no checksum",
+            t["mcap"]
+        );
+    }
+}
+
+/// The rebuilt logs of the ordinary corpus are the committed ones (SHA-256) and hold no
+/// collision (one log's end is read as a contact; see the body). Needs the logs (`python scripts/sumo/build_corpus.py --out
+/// validation/sumo-ordinary --seed 31 --ordinary-only 360 --mcap-only`, about 15 minutes with
+/// SUMO installed): run with `cargo nextest run --run-ignored only sumo_corpus`.
+#[test]
+#[ignore = "needs validation/sumo-ordinary's logs, rebuilt with SUMO (not committed, 40 MB)"]
+fn the_rebuilt_ordinary_corpus_matches_its_checksums_and_has_no_collision() {
+    use sha2::{Digest, Sha256};
+    let dir = corpus_at(ORDINARY);
+    let sums = std::fs::read_to_string(dir.join("SHA256SUMS")).unwrap();
+    for line in sums.lines() {
+        let (want, rel) = line.split_once("  ").expect("sha256sum format");
+        let bytes = std::fs::read(dir.join(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"));
+        let got: String = Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        assert_eq!(got, want, "{rel}");
+    }
+    let w = Workdir::new();
+    let (logs, events) = scan_corpus_at(&w, ORDINARY);
+    assert_eq!(logs.iter().filter(|l| l["status"] == "ok").count(), 360);
+    // No collision but the scan's reading of a log that ends with two boxes a few decimetres
+    // apart and closing (its rule for recorded logs that stop at a crash): reported/ordinary_180
+    // ends with a follower 0.26 m behind the ego at 1.8 m/s closing speed (the truth's smallest
+    // gap: 0.22 m, no contact within the 60 s).
+    let collisions: Vec<&Row> = events.iter().filter(|e| e["kind"] == "collision").collect();
+    assert!(collisions.len() <= 1, "{collisions:?}");
+    for e in collisions {
+        assert!(
+            e["log"].ends_with("reported/mcap/ordinary_180.mcap"),
+            "{e:?}"
+        );
+        // At the log's last sample, with the boxes apart.
+        assert!(
+            (num(e, "collision_t") - 59.9).abs() < 1e-6 && num(e, "min_gap_m") > 0.2,
+            "{e:?}"
+        );
+    }
 }
