@@ -259,7 +259,7 @@ fn the_ordinary_corpus_truth_and_checksums_are_committed() {
 
 /// The rebuilt logs of the ordinary corpus are the committed ones (SHA-256) and hold no
 /// collision (one log's end is read as a contact; see the body). Needs the logs (`python scripts/sumo/build_corpus.py --out
-/// validation/sumo-ordinary --seed 31 --ordinary-only 360 --mcap-only`, about 15 minutes with
+/// validation/sumo-ordinary --seed 31 --ordinary-only 360 --mcap-only`, about 12 minutes with
 /// SUMO installed): run with `cargo nextest run --run-ignored only sumo_corpus`.
 #[test]
 #[ignore = "needs validation/sumo-ordinary's logs, rebuilt with SUMO (not committed, 40 MB)"]
