@@ -211,13 +211,17 @@ def main():
     ap.add_argument("--scale", type=float, default=1.0, help="multiply every count (quick trials)")
     ap.add_argument("--all-validation", action="store_true",
                     help="every log in the validation split (an extra corpus for choosing only)")
+    ap.add_argument("--all-reported", action="store_true",
+                    help="every log in the reported split (a fresh hold-out part, scored once)")
     ap.add_argument("--mcap-only", action="store_true",
                     help="write no CSV copies (the `log` column names the MCAP)")
     ap.add_argument("--ordinary-only", type=int, metavar="N",
                     help="only N ordinary-traffic logs, alternately validation and reported (a "
                          "corpus long enough to measure false alerts per hour)")
     a = ap.parse_args()
-    only = "validation" if a.all_validation else None
+    if a.all_validation and a.all_reported:
+        ap.error("--all-validation and --all-reported exclude each other")
+    only = "validation" if a.all_validation else "reported" if a.all_reported else None
     formats = ("mcap",) if a.mcap_only else ("csv", "mcap")
     for sub in ("validation", "reported"):
         shutil.rmtree(os.path.join(a.out, sub), ignore_errors=True)

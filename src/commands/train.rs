@@ -104,6 +104,12 @@ pub struct TrainArgs {
     /// path at X, so the card's metrics and threshold mean what they mean without the flag.
     #[arg(long, value_name = "H")]
     pub sliding_positives: Option<f64>,
+    /// Forest only: store P (in [0, 1)) as the alert threshold instead of the conformal one,
+    /// for a threshold chosen outside training (e.g. on validation logs from another
+    /// simulator). The card says so, with the conformal threshold it replaces and the
+    /// false-alert rates observed at P; --alert-fpr then bounds nothing.
+    #[arg(long, value_name = "P")]
+    pub threshold: Option<f64>,
 }
 
 /// Hyperparameters a `--config` TOML file may set.
@@ -185,6 +191,9 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     if let Some(h) = args.sliding_positives {
         c.push_str(&format!(" --sliding-positives {h}"));
     }
+    if let Some(p) = args.threshold {
+        c.push_str(&format!(" --threshold {p}"));
+    }
     if !args.ablate.is_empty() {
         let names: Vec<&str> = args.ablate.iter().map(|n| n.trim()).collect();
         c.push_str(&format!(" --ablate {}", names.join(",")));
@@ -239,6 +248,16 @@ fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
             args.family.as_str()
         ),
         Some(k) if k < 2 => anyhow::bail!("--threshold-folds must be at least 2, got {k}"),
+        _ => {}
+    }
+    match args.threshold {
+        Some(_) if args.family != Family::Forest => anyhow::bail!(
+            "--threshold is a forest setting (not --family {})",
+            args.family.as_str()
+        ),
+        Some(p) if !(0.0..1.0).contains(&p) => {
+            anyhow::bail!("--threshold must be a vote share in [0, 1), got {p}")
+        }
         _ => {}
     }
     for (flag, v) in [
@@ -422,6 +441,7 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
         lstm_hidden: args.lstm_hidden,
         lstm_epochs: args.lstm_epochs,
         threshold_folds: args.threshold_folds,
+        fixed_threshold: args.threshold,
         ablated: ablated
             .iter()
             .map(|&j| STEP_FEATURES[j].to_string())

@@ -119,6 +119,9 @@ pub struct ThresholdInfo {
     pub n_calibration_negatives: usize,
     pub calibration_false_alert_rate: f64,
     pub test_false_alert_rate: f64,
+    /// Set with `train --threshold` (not calibrated: `alert_fpr` bounds nothing then).
+    #[serde(default)]
+    pub fixed: bool,
 }
 
 /// How often the forest splits on one per-step feature (summed over the window's steps).
@@ -249,12 +252,21 @@ impl ModelCard {
         }
         let _ = writeln!(s, "\nTraining time: {:.3} s.\n", self.metrics.train_time_s);
         let t = &self.threshold;
-        let _ = writeln!(
-            s,
-            "## Alert threshold\n\nAlert when the vote share > **{:.4}**. {}: it bounds the false-alert rate on negative windows at α = {} (given windows exchangeable with the {} calibration negatives). Observed false-alert rate: {:.4} on calibration, {:.4} on test.\n",
-            t.value, t.method, t.alert_fpr, t.n_calibration_negatives,
-            t.calibration_false_alert_rate, t.test_false_alert_rate
-        );
+        if t.fixed {
+            let _ = writeln!(
+                s,
+                "## Alert threshold\n\nAlert when the vote share > **{:.4}**. {}. Observed false-alert rate at it: {:.4} on the {} calibration negatives, {:.4} on test.\n",
+                t.value, t.method, t.calibration_false_alert_rate, t.n_calibration_negatives,
+                t.test_false_alert_rate
+            );
+        } else {
+            let _ = writeln!(
+                s,
+                "## Alert threshold\n\nAlert when the vote share > **{:.4}**. {}: it bounds the false-alert rate on negative windows at α = {} (given windows exchangeable with the {} calibration negatives). Observed false-alert rate: {:.4} on calibration, {:.4} on test.\n",
+                t.value, t.method, t.alert_fpr, t.n_calibration_negatives,
+                t.calibration_false_alert_rate, t.test_false_alert_rate
+            );
+        }
         if !self.top_features.is_empty() {
             let _ = writeln!(
                 s,

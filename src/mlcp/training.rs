@@ -31,6 +31,10 @@ pub struct TrainConfig {
     /// negative of the train and calibration parts (K batch-grouped folds) instead of on the
     /// calibration part alone. `None`: split-conformal, as the bundled model.
     pub threshold_folds: Option<usize>,
+    /// `train --threshold P` (forest only): store `P` as the alert threshold instead of the
+    /// conformal one (chosen outside training, e.g. on validation logs); the card records the
+    /// conformal threshold it replaces and the false-alert rates observed at `P`.
+    pub fixed_threshold: Option<f64>,
     /// `train --ablate`: the per-step features the windows were stripped of (recorded in the
     /// card; the stripping itself is [`WindowSet::ablate`], done before the split).
     pub ablated: Vec<String>,
@@ -83,6 +87,11 @@ pub fn train_model(
             .map(|i| forest.score(calib.row(i)))
             .collect(),
     };
+    let test_scores = forest.score_rows(&test.x);
+    let fixed = cfg.fixed_threshold.map(|p| {
+        let calib_fa = neg.iter().filter(|&&s| s > p).count() as f64 / neg.len().max(1) as f64;
+        (p, calib_fa, Metrics::from_scores(&test_scores, &test.y, p))
+    });
     let fitted = Fitted {
         family: None,
         family_note: None,
@@ -93,9 +102,9 @@ pub fn train_model(
         score_name: "vote share",
         top_features: top_features(&cfg.spec, &forest),
         calib_negatives: neg,
-        test_scores: forest.score_rows(&test.x),
+        test_scores,
     };
-    let (threshold, mut card) = calibrate_and_card(cfg, paths, set, parts, &test.y, fitted)?;
+    let (mut threshold, mut card) = calibrate_and_card(cfg, paths, set, parts, &test.y, fitted)?;
     if let Some(k) = cfg.threshold_folds {
         let pool = match &cfg.sliding {
             Some(sn) => format!(
@@ -107,6 +116,19 @@ pub fn train_model(
         card.threshold.method = format!(
             "cross-conformal: the ⌈(n+1)(1-α)⌉-th smallest vote share of the n negatives of the train and calibration parts{pool}, each scored by a forest fitted without its batch's fold ({k} batch-grouped folds)"
         );
+    }
+    if let Some((p, calib_fa, at)) = fixed {
+        let t = &mut card.threshold;
+        t.method = format!(
+            "set with `train --threshold {p}`, chosen outside training (e.g. on validation logs), not calibrated; the conformal rule at α = {} gave {:.4} ({})",
+            t.alert_fpr, t.value, t.method
+        );
+        t.fixed = true;
+        t.value = p;
+        t.calibration_false_alert_rate = calib_fa;
+        t.test_false_alert_rate = at.false_alert_rate();
+        card.metrics.test_at_threshold = at;
+        threshold = p;
     }
     Mlcp::new(cfg.spec.clone(), forest, threshold, card)
 }
@@ -259,6 +281,7 @@ pub(crate) fn threshold_info(
         n_calibration_negatives: neg.len(),
         calibration_false_alert_rate: calib_fa,
         test_false_alert_rate: test_at.false_alert_rate(),
+        fixed: false,
     }
 }
 

@@ -203,6 +203,14 @@ fn bad_flags_are_named() {
         &["--sliding-positives", "0.5"],
         "--sliding-positives 0.5 must be a whole number of window steps",
     );
+    fails_with(
+        &["--threshold", "1"],
+        "--threshold must be a vote share in [0, 1), got 1",
+    );
+    fails_with(
+        &["--family", "dtw-svm", "--threshold", "0.4"],
+        "--threshold is a forest setting",
+    );
 }
 
 fn copy_data(to: &Path) {
@@ -339,6 +347,49 @@ fn threshold_folds_sets_the_threshold_on_every_train_and_calibration_negative() 
     );
     assert!(t.calibration_false_alert_rate <= 0.05, "{t:?}");
     assert!(t.value > 0.0 && t.value < 1.0, "{t:?}");
+}
+
+/// `--threshold P` stores P instead of the conformal threshold; the card says where it came
+/// from, keeps the conformal value it replaced, and reports the false-alert rates at P. The
+/// forest is the same as without the flag (the same seed), and the model scores at P.
+#[test]
+fn a_fixed_threshold_is_stored_and_the_card_says_so() {
+    let work = tempfile::tempdir().unwrap();
+    let plain = trained(&work.path().join("plain.mlcp"), &["--trees", "10"]);
+    let out = work.path().join("fixed.mlcp");
+    let fixed = trained(&out, &["--trees", "10", "--threshold", "0.4"]);
+    assert_eq!(fixed.threshold(), 0.4);
+    assert_eq!(fixed.forest(), plain.forest(), "the same forest");
+    let (c, p) = (fixed.card(), plain.card());
+    assert!(c.threshold.fixed && !p.threshold.fixed);
+    assert_eq!(c.threshold.value, 0.4);
+    assert!(
+        c.threshold.method.contains("train --threshold 0.4"),
+        "{}",
+        c.threshold.method
+    );
+    let conformal = format!("gave {:.4}", p.threshold.value);
+    assert!(
+        c.threshold.method.contains(&conformal),
+        "{}",
+        c.threshold.method
+    );
+    assert!(c.command.ends_with(" --threshold 0.4"), "{}", c.command);
+    // The rates at 0.4 can only be at most those at a lower conformal threshold, and the other
+    // way round.
+    let (fa, fa0) = (
+        c.threshold.test_false_alert_rate,
+        p.threshold.test_false_alert_rate,
+    );
+    if p.threshold.value < 0.4 {
+        assert!(fa <= fa0, "{fa} {fa0}");
+    } else {
+        assert!(fa >= fa0, "{fa} {fa0}");
+    }
+    assert_eq!(c.metrics.test_majority, p.metrics.test_majority);
+    let md = std::fs::read_to_string(work.path().join("fixed.card.md")).unwrap();
+    assert!(md.contains("Observed false-alert rate at it"), "{md}");
+    assert!(!md.contains("it bounds the false-alert rate"), "{md}");
 }
 
 #[test]
