@@ -224,24 +224,26 @@ fn eval_transfer_names_a_missing_corpus() {
     assert!(stderr(&o).contains("nowhere/truth.csv"), "{}", stderr(&o));
 }
 
-/// The long ordinary-traffic corpus (`validation/sumo-ordinary/`, built by
-/// `build_corpus.py --seed 31 --ordinary-only 360 --mcap-only`): its truth and checksums are
-/// committed, its 40 MB of logs are not. Truth: 360 collision-free ordinary logs of about
-/// 60 s, alternately validation and reported, three hours each; every log is checksummed.
-#[test]
-fn the_ordinary_corpus_truth_and_checksums_are_committed() {
-    let truth = truth_of(ORDINARY);
-    assert_eq!(truth.len(), 360);
-    let sums = std::fs::read_to_string(corpus_at(ORDINARY).join("SHA256SUMS")).unwrap();
+/// Checks a committed ordinary-traffic corpus's truth and checksums: `per_split` logs in each
+/// named split (three hours each), every one collision-free ordinary traffic of about 60 s with
+/// a checksum.
+fn ordinary_truth_is_committed(name: &str, per_split: &[(&str, usize)]) {
+    let truth = truth_of(name);
+    let total: usize = per_split.iter().map(|p| p.1).sum();
+    assert_eq!(truth.len(), total, "{name}");
+    let sums = std::fs::read_to_string(corpus_at(name).join("SHA256SUMS")).unwrap();
     let listed: BTreeSet<&str> = sums
         .lines()
         .filter_map(|l| l.split_whitespace().nth(1))
         .collect();
-    for split in ["validation", "reported"] {
+    for &(split, n) in per_split {
         let part: Vec<&Row> = truth.iter().filter(|t| t["split"] == split).collect();
-        assert_eq!(part.len(), 180, "{split}");
+        assert_eq!(part.len(), n, "{name} {split}");
         let hours: f64 = part.iter().map(|t| num(t, "duration_s")).sum::<f64>() / 3600.0;
-        assert!((2.9..3.1).contains(&hours), "{split}: {hours} h");
+        assert!(
+            n == 0 || (2.9..3.1).contains(&hours),
+            "{name} {split}: {hours} h"
+        );
     }
     for t in &truth {
         assert_eq!(
@@ -255,6 +257,26 @@ fn the_ordinary_corpus_truth_and_checksums_are_committed() {
             t["mcap"]
         );
     }
+}
+
+/// The long ordinary-traffic corpus (`validation/sumo-ordinary/`, built by
+/// `build_corpus.py --seed 31 --ordinary-only 360 --mcap-only`): its truth and checksums are
+/// committed, its 40 MB of logs are not. Truth: 360 collision-free ordinary logs of about
+/// 60 s, alternately validation and reported, three hours each; every log is checksummed.
+#[test]
+fn the_ordinary_corpus_truth_and_checksums_are_committed() {
+    ordinary_truth_is_committed(ORDINARY, &[("validation", 180), ("reported", 180)]);
+}
+
+/// The fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh/`, built by
+/// `build_corpus.py --seed 37 --ordinary-only 180 --all-reported --mcap-only` on 2026-12-21
+/// and not scored by any model yet): 180 logs, three hours, all in the reported split.
+#[test]
+fn the_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
+    ordinary_truth_is_committed(
+        "validation/sumo-ordinary-fresh",
+        &[("reported", 180), ("validation", 0)],
+    );
 }
 
 /// The rebuilt logs of the ordinary corpus are the committed ones (SHA-256) and hold no
