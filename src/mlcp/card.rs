@@ -119,8 +119,10 @@ pub struct ThresholdInfo {
     pub n_calibration_negatives: usize,
     pub calibration_false_alert_rate: f64,
     pub test_false_alert_rate: f64,
-    /// Set with `train --threshold` (not calibrated: `alert_fpr` bounds nothing then).
-    #[serde(default)]
+    /// Set with `train --threshold` (not calibrated: `alert_fpr` bounds nothing then). Left
+    /// out of the card's JSON when false, so cards written before the flag read and compare
+    /// as they did.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub fixed: bool,
 }
 
