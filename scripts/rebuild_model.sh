@@ -1,7 +1,9 @@
 #!/bin/sh
 # Rebuilds the bundled model (models/default.mlcp and its card) from nothing: the generation
 # recipe, then training with the settings chosen on validation data (README, "The bundled
-# model"). Usage: scripts/rebuild_model.sh [DATA_DIR]   (default data/gen-default; gitignored)
+# model"). The alert threshold 0.3 was chosen on the SUMO ordinary corpus's validation part
+# (reports/eval-transfer-choice/selection_rule.md, stop 27), so it is stored, not re-fitted.
+# Usage: scripts/rebuild_model.sh [DATA_DIR]   (default data/gen-default; gitignored)
 set -eu
 cd "$(dirname "$0")/.."
 data="${1:-data/gen-default}"
@@ -10,4 +12,4 @@ cargo build --release --quiet
 rm -rf "$data"
 "$bin" generate --seed 0 --scenarios 60 --out "$data"
 "$bin" train --data "$data" --out models/default.mlcp --seed 0 --max-depth 16 --min-samples-leaf 10 \
-    --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.05
+    --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.05 --threshold 0.3

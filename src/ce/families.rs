@@ -105,12 +105,13 @@ mod tests {
         std::fs::create_dir_all(dir.path().join("frames")).unwrap();
         let mut space = BehaviourSpace {
             scale: 2.0,
+            lateral_safe_scale: 0.0,
             ..BehaviourSpace::default()
         };
         let rows = family_paths(dir.path(), 1, 0, 10, 5, &space, &CurveConfig::default()).unwrap();
         assert!(rows.len() >= 14, "{} of 16", rows.len());
         let listing = std::fs::read_to_string(dir.path().join("families.csv")).unwrap();
-        assert!(!listing.contains("lateral_safe"), "left out by default");
+        assert!(!listing.contains("lateral_safe"), "left out at scale 0");
         assert_eq!(listing.lines().count(), rows.len() + 1);
         for (r, line) in rows.iter().zip(listing.lines().skip(1)) {
             assert!(dir.path().join(&r.file).exists());

@@ -257,14 +257,14 @@ impl ModelCard {
         if t.fixed {
             let _ = writeln!(
                 s,
-                "## Alert threshold\n\nAlert when the vote share > **{:.4}**. {}. Observed false-alert rate at it: {:.4} on the {} calibration negatives, {:.4} on test.\n",
+                "## Alert threshold\n\nAlert when the vote share > **{:.4}**.\n\nHow it was set: {}. Observed false-alert rate at it: {:.4} on the {} calibration negatives, {:.4} on test.\n",
                 t.value, t.method, t.calibration_false_alert_rate, t.n_calibration_negatives,
                 t.test_false_alert_rate
             );
         } else {
             let _ = writeln!(
                 s,
-                "## Alert threshold\n\nAlert when the vote share > **{:.4}**. {}: it bounds the false-alert rate on negative windows at α = {} (given windows exchangeable with the {} calibration negatives). Observed false-alert rate: {:.4} on calibration, {:.4} on test.\n",
+                "## Alert threshold\n\nAlert when the vote share > **{:.4}**.\n\nHow it was set: {}. It bounds the false-alert rate on negative windows at α = {} (given windows exchangeable with the {} calibration negatives). Observed false-alert rate: {:.4} on calibration, {:.4} on test.\n",
                 t.value, t.method, t.alert_fpr, t.n_calibration_negatives,
                 t.calibration_false_alert_rate, t.test_false_alert_rate
             );

@@ -120,7 +120,7 @@ pub fn train_model(
     if let Some((p, calib_fa, at)) = fixed {
         let t = &mut card.threshold;
         t.method = format!(
-            "set with `train --threshold {p}`, chosen outside training (e.g. on validation logs), not calibrated; the conformal rule at α = {} gave {:.4} ({})",
+            "given by `train --threshold {p}`, chosen outside training (e.g. on validation logs), not calibrated; the conformal rule at α = {} gave {:.4} ({})",
             t.alert_fpr, t.value, t.method
         );
         t.fixed = true;

@@ -65,12 +65,17 @@ pub fn markdown(t: &Transfer) -> String {
         t.n_logs, t.part, t.format, t.model
     );
     side_by_side_rows(&mut s, &t.side_by_side);
-    let _ = writeln!(
-        s,
-        "\nAt the TTC rule's near-miss rate, the best MLCP recall ≥ 1 s on the curve is {} (TTC rule: {}).\n",
-        num(t.mlcp_recall_at_ttc_near_miss_rate),
-        num(t.ttc_recall_1s)
-    );
+    if t.ttc_recall_1s.is_nan() {
+        // No collision in the corpus: there is no recall to compare.
+        s.push_str("\nThe corpus has no collision: only false alerts are measured.\n\n");
+    } else {
+        let _ = writeln!(
+            s,
+            "\nAt the TTC rule's near-miss rate, the best MLCP recall ≥ 1 s on the curve is {} (TTC rule: {}).\n",
+            num(t.mlcp_recall_at_ttc_near_miss_rate),
+            num(t.ttc_recall_1s)
+        );
+    }
     s.push_str("## Sweep (all families)\n\n| scorer | threshold | recall ≥ 1 s | recall ≥ 3 s | near misses alerted | false alerts / h |\n|---|---|---|---|---|---|\n");
     for p in &t.curve {
         let _ = writeln!(
@@ -354,6 +359,10 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("| ttc<2.5s | 1 | 0.500 | 1 | 2.000 |"), "{md}");
+        assert!(
+            md.contains("best MLCP recall ≥ 1 s on the curve is"),
+            "{md}"
+        );
         assert!(families_csv(&t)
             .lines()
             .nth(2)
@@ -414,5 +423,8 @@ mod tests {
         assert!(svg.contains("TTC rule horizon"));
         assert!(!svg.contains("recall vs near misses"));
         std::fs::remove_dir_all(&dir).unwrap();
+        let md = markdown(&t);
+        assert!(md.contains("no collision: only false alerts"), "{md}");
+        assert!(!md.contains("best MLCP recall"), "{md}");
     }
 }

@@ -25,9 +25,9 @@ pub struct BehaviourSpace {
     /// Scripted family paths per family, as a multiple of `generate --scenarios N`.
     pub scale: f64,
     /// Paths of the `lateral_safe` family (ordinary traffic with lateral motion at a safe
-    /// distance), as a multiple of N; 0 (the recipe's value) leaves the family out: added to
-    /// the recipe it cost recall on the SUMO validation logs and, at equal thresholds, gave
-    /// more false alerts, not fewer (README).
+    /// distance), as a multiple of N; 0 leaves the family out. The recipe: 4, like the other
+    /// families (with `cut_in_gap` starting at -1.5 m it was chosen at matched false alerts on
+    /// the SUMO validation logs; README, "The bundled model").
     pub lateral_safe_scale: f64,
     /// Paths of the `dense` family (dense ordinary traffic: many vehicles in every lane, side
     /// by side with the ego, changing lanes with room, wandering inside their lanes), as a
@@ -78,7 +78,8 @@ pub struct BehaviourSpace {
     /// Largest lateral speed of a lane change or cut-in, m/s (0.3–3 m/s: lane changes of 1–8 s).
     pub lat_speed: [f64; 2],
     /// Bumper gap between the ego and the cutting-in vehicle when its lane change starts, m
-    /// (negative: the two overlap along the road, a side-swipe).
+    /// (negative: the two overlap along the road, a side-swipe). The recipe: -1.5..18, no
+    /// side-swipes from alongside (-6..18 taught ordinary side-by-side driving as a cue).
     pub cut_in_gap: [f64; 2],
     /// The cutting-in vehicle's speed minus the ego's, m/s.
     pub cut_in_dv: [f64; 2],
@@ -121,7 +122,7 @@ impl Default for BehaviourSpace {
     fn default() -> Self {
         BehaviourSpace {
             scale: 4.0,
-            lateral_safe_scale: 0.0,
+            lateral_safe_scale: 4.0,
             dense_scale: 4.0,
             several_scale: 0.0,
             traffic_share: 0.5,
@@ -136,7 +137,7 @@ impl Default for BehaviourSpace {
             congestion_speed: [0.5, 12.0],
             congestion_share: 0.25,
             lat_speed: [0.3, 3.0],
-            cut_in_gap: [-6.0, 18.0],
+            cut_in_gap: [-1.5, 18.0],
             cut_in_dv: [-6.0, 2.0],
             start_t: [3.5, 8.0],
             brake: [3.0, 8.5],

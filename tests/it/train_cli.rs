@@ -389,7 +389,7 @@ fn a_fixed_threshold_is_stored_and_the_card_says_so() {
     assert_eq!(c.metrics.test_majority, p.metrics.test_majority);
     let md = std::fs::read_to_string(work.path().join("fixed.card.md")).unwrap();
     assert!(md.contains("Observed false-alert rate at it"), "{md}");
-    assert!(!md.contains("it bounds the false-alert rate"), "{md}");
+    assert!(!md.contains("bounds the false-alert rate"), "{md}");
 }
 
 #[test]
