@@ -184,8 +184,8 @@ pub struct Sweep {
 impl Default for Sweep {
     fn default() -> Self {
         Sweep {
-            mlcp_thresholds: (1..=19).map(|k| f64::from(k) * 0.05).collect(),
-            ttc_horizons_s: (2..=24).map(|k| f64::from(k) * 0.25).collect(),
+            mlcp_thresholds: (1..=19).map(|k| f64::from(k) / 20.0).collect(),
+            ttc_horizons_s: (2..=24).map(|k| f64::from(k) / 4.0).collect(),
             ttc_default_s: 2.5,
         }
     }

@@ -94,7 +94,7 @@ pub fn query(
     };
     let scan = scan_conditioned(&cut, scorer, &settings, &s.fault)?;
     let cut = cut.frame;
-    let threshold = s.scan.threshold.unwrap_or_else(|| scorer.threshold());
+    let threshold = crate::scan::alert_level(scorer, s.scan.threshold);
     let r = timing.step_s;
     let times: Vec<f64> = ((w0 / r - 1e-9).ceil() as i64..=(w1 / r + 1e-9).floor() as i64)
         .map(|k| k as f64 * r)
@@ -201,7 +201,8 @@ pub fn query(
         ego_id: chosen.ego_id,
         focus_id: focus,
         scorer: scorer.name(),
-        threshold,
+        // The threshold as the user states it (the alert level adds the strict rule's margin).
+        threshold: s.scan.threshold.unwrap_or_else(|| scorer.threshold()),
         lead_s: timing.lead_s,
         road: RoadAxis {
             ux: road.ux,

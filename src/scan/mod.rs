@@ -60,7 +60,7 @@ pub mod shard;
 pub use events::{AlertGrouper, AlertRun, Event, EventKind};
 pub use model::MlcpScorer;
 pub use pair::in_proximity;
-pub use scorer::{TtcRule, WindowScorer, WindowTiming};
+pub use scorer::{alert_level, TtcRule, WindowScorer, WindowTiming};
 
 use crate::condition::{condition_frame, ConditionConfig, Conditioned};
 use crate::fault::FaultConfig;

@@ -78,8 +78,11 @@ impl WindowScorer for MlcpScorer {
         out.clear();
         out.extend(self.model.score_batch(rows, self.n_features()));
     }
-    /// The model alerts when its vote share is strictly above its stored threshold.
     fn threshold(&self) -> f64 {
-        self.model.threshold() + STRICT_EPS
+        self.model.threshold()
+    }
+    /// The model alerts when its vote share is strictly above the threshold.
+    fn alert_level(&self, p: f64) -> f64 {
+        p + STRICT_EPS
     }
 }

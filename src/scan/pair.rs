@@ -95,7 +95,7 @@ pub fn scan_pair(
         .filter(|(_, f)| !f.is_contact)
         .map(|&(tc, _)| tc);
     let timing = scorer.timing();
-    let threshold = settings.threshold.unwrap_or_else(|| scorer.threshold());
+    let threshold = super::scorer::alert_level(scorer, settings.threshold);
     let mut grouper = AlertGrouper::new(threshold, settings.merge_gap_s);
     let nf = scorer.n_features();
     let (e0, e1) = ego.time_range();

@@ -64,8 +64,21 @@ pub trait WindowScorer: Send + Sync {
     }
     /// Scores `rows` (row-major, `n_features()` wide) into `out` (cleared first).
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>);
-    /// Scores at or above this raise an alert.
+    /// The scorer's own alert threshold, in its own rule (the MLCP: alert when the vote share is
+    /// strictly above it).
     fn threshold(&self) -> f64;
+    /// The level at or above which a score raises an alert, for threshold `p` in the scorer's
+    /// own rule: `scan --threshold P` and the stored threshold go through it alike, so an
+    /// override of P alerts exactly as a stored P would. The default: scores at or above `p`.
+    fn alert_level(&self, p: f64) -> f64 {
+        p
+    }
+}
+
+/// The alert level of a scan: `settings.threshold` (an override) or the scorer's own threshold,
+/// through [`WindowScorer::alert_level`].
+pub fn alert_level<S: WindowScorer + ?Sized>(scorer: &S, threshold: Option<f64>) -> f64 {
+    scorer.alert_level(threshold.unwrap_or_else(|| scorer.threshold()))
 }
 
 /// The time-to-collision baseline: alert when, extrapolating both vehicles at their current

@@ -94,6 +94,58 @@ fn bundled_model_alerts_sample_collisions_ahead_and_is_quiet_on_safe_logs() {
     }
 }
 
+/// `scan --threshold P` alerts as a model storing P would: strictly above P (the card's rule),
+/// not at P. An override equal to the stored threshold changes nothing, and an override equal
+/// to an alert's peak vote share removes that alert.
+#[test]
+fn a_threshold_override_alerts_like_the_stored_threshold() {
+    let highd = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs/highd");
+    let w = Workdir::new();
+    let scan = |out: &str, extra: &[&str]| {
+        let mut args = vec!["-q", "scan", highd.to_str().unwrap(), "--out", out];
+        args.extend_from_slice(extra);
+        let o = w.run(&args);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        std::fs::read_to_string(w.path(&format!("{out}/events.csv"))).unwrap()
+    };
+    let stored = scan("a", &[]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(w.path("a/summary.json")).unwrap()).unwrap();
+    let threshold = summary["threshold"].as_f64().unwrap();
+    assert_eq!(
+        threshold,
+        summary["model_card"]["threshold"]["value"]
+            .as_f64()
+            .unwrap(),
+        "the summary states the stored threshold"
+    );
+    assert_eq!(
+        scan("b", &["--threshold", &threshold.to_string()]),
+        stored,
+        "an override equal to the stored threshold"
+    );
+    let peaks: Vec<f64> = rows(&stored)
+        .iter()
+        .filter(|e| e["kind"] == "alert")
+        .map(|e| e["peak_score"].parse().unwrap())
+        .collect();
+    assert!(peaks.len() >= 2, "{stored}");
+    let lowest = peaks.iter().copied().fold(f64::INFINITY, f64::min);
+    let higher = rows(&scan("c", &["--threshold", &lowest.to_string()]));
+    let alerts: Vec<f64> = higher
+        .iter()
+        .filter(|e| e["kind"] == "alert")
+        .map(|e| e["peak_score"].parse().unwrap())
+        .collect();
+    assert!(alerts.iter().all(|&p| p > lowest), "{alerts:?} at {lowest}");
+    // The stronger alerts stay.
+    let highest = peaks.iter().copied().fold(0.0, f64::max);
+    assert!(
+        highest > lowest && alerts.contains(&highest),
+        "{alerts:?} {peaks:?}"
+    );
+}
+
 /// The sample logs' events with the TTC rule (no model, so retraining cannot move them), every
 /// column, pinned to `tests/data/sample_events_ttc.csv`: speed work on the scan (road-frame
 /// searches, conditioning, contact tests) must not change a single figure. Regenerate the file
