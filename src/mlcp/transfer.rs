@@ -63,6 +63,8 @@ pub struct ScorerResult {
     pub ordinary_hours: f64,
     pub ordinary_alerts: usize,
     pub false_alerts_per_hour: f64,
+    /// Corpus indices of the logs whose truth collision was alerted ≥ 1 s ahead (ascending).
+    pub alerted_1s_logs: Vec<usize>,
 }
 
 impl ScorerResult {
@@ -107,6 +109,8 @@ pub struct Transfer {
     /// rate, and that rule's recall (the dominance target compares the two).
     pub mlcp_recall_at_ttc_near_miss_rate: f64,
     pub ttc_recall_1s: f64,
+    /// The side-by-side MLCP and TTC rule on the same collisions (`None` without collisions).
+    pub paired: Option<Paired>,
 }
 
 /// The collision families in report order; anything else found in the corpus follows.
@@ -137,14 +141,24 @@ pub fn score(
         ..Default::default()
     };
     let mut rows = Vec::new();
-    let group = |keep: &dyn Fn(&CorpusLog) -> bool| -> Result<EvalReport, ScanError> {
-        let picked: Vec<_> = logs
+    let mut alerted_1s_logs = Vec::new();
+    let mut group = |keep: &dyn Fn(&CorpusLog) -> bool| -> Result<EvalReport, ScanError> {
+        let (index, picked): (Vec<usize>, Vec<_>) = logs
             .iter()
             .zip(truths)
-            .filter(|(l, _)| keep(l))
-            .map(|(l, t)| (&l.frame, t))
-            .collect();
-        evaluate(&picked, scorer, settings, fault)
+            .enumerate()
+            .filter(|(_, (l, _))| keep(l))
+            .map(|(i, (l, t))| (i, (&l.frame, t)))
+            .unzip();
+        let r = evaluate(&picked, scorer, settings, fault)?;
+        // `collisions_alerted_1s` follows the picked logs that have a truth collision.
+        let with_collision = index.iter().filter(|&&i| truths[i].collision.is_some());
+        for (&i, &hit) in with_collision.zip(&r.collisions_alerted_1s) {
+            if hit {
+                alerted_1s_logs.push(i);
+            }
+        }
+        Ok(r)
     };
     for fam in families(logs) {
         let r = group(&|l: &CorpusLog| l.truth.family == fam && l.truth.kind != "ordinary")?;
@@ -161,6 +175,7 @@ pub fn score(
     all.recall_3s = ratio(all.alerted_3s, all.collisions);
     rows.push(all);
     let ord = group(&|l: &CorpusLog| l.truth.kind == "ordinary")?;
+    alerted_1s_logs.sort_unstable();
     Ok(ScorerResult {
         scorer: scorer.name(),
         threshold,
@@ -169,7 +184,54 @@ pub fn score(
         ordinary_hours: ord.safe_hours,
         ordinary_alerts: ord.safe_alerts,
         false_alerts_per_hour: ord.false_alerts_per_hour,
+        alerted_1s_logs,
     })
+}
+
+/// The MLCP against the TTC rule on the same collisions (alerted ≥ 1 s ahead or not), with the
+/// exact two-sided McNemar test of "neither scorer alerts more often": of the collisions only
+/// one of the two alerts, how many each.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Paired {
+    pub collisions: usize,
+    pub both: usize,
+    pub mlcp_only: usize,
+    pub ttc_only: usize,
+    pub neither: usize,
+    /// Two-sided exact binomial p of the discordant split (1 when there is none).
+    pub p_value: f64,
+}
+
+impl Paired {
+    pub fn new(collisions: usize, mlcp: &[usize], ttc: &[usize]) -> Paired {
+        let both = mlcp.iter().filter(|i| ttc.contains(i)).count();
+        let (mlcp_only, ttc_only) = (mlcp.len() - both, ttc.len() - both);
+        Paired {
+            collisions,
+            both,
+            mlcp_only,
+            ttc_only,
+            neither: collisions - both - mlcp_only - ttc_only,
+            p_value: mcnemar_exact(mlcp_only as u64, ttc_only as u64),
+        }
+    }
+}
+
+/// Two-sided exact McNemar p for `b` and `c` discordant pairs: 2 · P(X ≤ min(b, c)) for
+/// X ~ Binomial(b + c, 1/2), capped at 1.
+pub fn mcnemar_exact(b: u64, c: u64) -> f64 {
+    let n = b + c;
+    if n == 0 {
+        return 1.0;
+    }
+    let k = b.min(c);
+    // ln C(n, i) − n ln 2, summed in linear space (n is small: the corpus's collisions).
+    let ln_half_n = n as f64 * std::f64::consts::LN_2;
+    let ln_fact = |m: u64| crate::report::stats::ln_gamma(m as f64 + 1.0);
+    let tail: f64 = (0..=k)
+        .map(|i| (ln_fact(n) - ln_fact(i) - ln_fact(n - i) - ln_half_n).exp())
+        .sum();
+    (2.0 * tail).min(1.0)
 }
 
 /// The sweep: MLCP alert thresholds and TTC horizons (s).
@@ -311,7 +373,11 @@ pub fn run(
         .filter(|p| ratio(p.near_misses_alerted, p.near_misses) <= ttc_rate + 1e-12)
         .map(|p| p.recall_1s)
         .fold(f64::NAN, f64::max);
+    let n_collisions = m.all().collisions;
+    let paired = (n_collisions > 0)
+        .then(|| Paired::new(n_collisions, &m.alerted_1s_logs, &t.alerted_1s_logs));
     Ok(Transfer {
+        paired,
         part: labels.part.into(),
         format: labels.format.into(),
         n_logs: logs.len(),
@@ -431,5 +497,27 @@ mod tests {
         assert_eq!(r.curve[1].recall_1s, 0.0);
         assert_eq!(r.curve[2].recall_1s, 1.0);
         assert_eq!(r.ttc_recall_1s, 1.0);
+        // The same rule on both sides: the collision is alerted by both.
+        assert_eq!(t.alerted_1s_logs, vec![0]);
+        let p = r.paired.unwrap();
+        assert_eq!(
+            (p.collisions, p.both, p.mlcp_only, p.ttc_only, p.neither),
+            (1, 1, 0, 0, 0)
+        );
+        assert_eq!(p.p_value, 1.0);
+    }
+
+    #[test]
+    fn paired_counts_and_the_exact_mcnemar_p() {
+        let p = Paired::new(6, &[0, 2, 3, 5], &[0, 1, 3]);
+        assert_eq!((p.both, p.mlcp_only, p.ttc_only, p.neither), (2, 2, 1, 1));
+        // 2 · P(X ≤ 1), X ~ Bin(3, 1/2) = 2 · 4/8.
+        assert!((p.p_value - 1.0).abs() < 1e-12);
+        assert!((mcnemar_exact(3, 0) - 0.25).abs() < 1e-12);
+        assert!((mcnemar_exact(0, 7) - 2.0 / 128.0).abs() < 1e-12);
+        // 2 · (1 + 12 + 66) / 4096.
+        assert!((mcnemar_exact(10, 2) - 158.0 / 4096.0).abs() < 1e-12);
+        assert_eq!(mcnemar_exact(0, 0), 1.0);
+        assert_eq!(mcnemar_exact(4, 4), 1.0);
     }
 }

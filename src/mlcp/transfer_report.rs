@@ -58,6 +58,45 @@ fn side_by_side_rows(s: &mut String, results: &[ScorerResult]) {
     }
 }
 
+/// 95 % intervals of each scorer's recall ≥ 1 s (Wilson) and false alerts per hour (Garwood),
+/// then the paired comparison on the same collisions.
+fn uncertainty(s: &mut String, t: &Transfer) {
+    let iv = |x: [f64; 2]| format!("[{:.3}, {:.3}]", x[0], x[1]);
+    let mut parts = Vec::new();
+    for r in &t.side_by_side {
+        let a = r.all();
+        let recall = if a.collisions > 0 {
+            let w = crate::ce::estimate::wilson(a.alerted_1s as u64, a.collisions as u64);
+            format!("recall ≥ 1 s {} {}", num(a.recall_1s), iv(w))
+        } else {
+            "no collision".into()
+        };
+        let fa = if r.ordinary_hours > 0.0 {
+            let (lo, hi) = crate::report::stats::garwood(r.ordinary_alerts as u64, 0.95);
+            format!(
+                "false alerts / h {} {}",
+                num(r.false_alerts_per_hour),
+                iv([lo / r.ordinary_hours, hi / r.ordinary_hours])
+            )
+        } else {
+            "no ordinary traffic".into()
+        };
+        parts.push(format!("{}: {recall}, {fa}", r.scorer));
+    }
+    let _ = writeln!(
+        s,
+        "\n95 % intervals (recall: Wilson; false alerts: Garwood, exact Poisson): {}.",
+        parts.join("; ")
+    );
+    if let Some(p) = &t.paired {
+        let _ = writeln!(
+            s,
+            "\nPaired on the same {} collisions (alerted ≥ 1 s ahead): both {}, the MLCP only {}, the TTC rule only {}, neither {}; exact two-sided McNemar p = {:.3}.",
+            p.collisions, p.both, p.mlcp_only, p.ttc_only, p.neither, p.p_value
+        );
+    }
+}
+
 /// The experiment as Markdown.
 pub fn markdown(t: &Transfer) -> String {
     let mut s = format!(
@@ -65,6 +104,7 @@ pub fn markdown(t: &Transfer) -> String {
         t.n_logs, t.part, t.format, t.model
     );
     side_by_side_rows(&mut s, &t.side_by_side);
+    uncertainty(&mut s, t);
     if t.ttc_recall_1s.is_nan() {
         // No collision in the corpus: there is no recall to compare.
         s.push_str("\nThe corpus has no collision: only false alerts are measured.\n\n");
@@ -330,6 +370,7 @@ mod tests {
             ordinary_hours: 0.5,
             ordinary_alerts: 1,
             false_alerts_per_hour: 2.0,
+            alerted_1s_logs: (0..alerted).collect(),
         }
     }
 
@@ -352,6 +393,7 @@ mod tests {
             }],
             mlcp_recall_at_ttc_near_miss_rate: 0.25,
             ttc_recall_1s: 0.75,
+            paired: Some(crate::mlcp::transfer::Paired::new(4, &[0], &[0, 1, 2])),
         };
         let md = markdown(&t);
         assert!(
@@ -361,6 +403,19 @@ mod tests {
         assert!(md.contains("| ttc<2.5s | 1 | 0.500 | 1 | 2.000 |"), "{md}");
         assert!(
             md.contains("best MLCP recall ≥ 1 s on the curve is"),
+            "{md}"
+        );
+        // Wilson for 1 of 4 and Garwood for 1 alert in 0.5 h (0.025–5.572 events).
+        assert!(
+            md.contains("mlcp: recall ≥ 1 s 0.250 [0.046, 0.699]"),
+            "{md}"
+        );
+        assert!(
+            md.contains("false alerts / h 2.000 [0.051, 11.143]"),
+            "{md}"
+        );
+        assert!(
+            md.contains("both 1, the MLCP only 0, the TTC rule only 2, neither 1; exact two-sided McNemar p = 0.500"),
             "{md}"
         );
         assert!(families_csv(&t)
@@ -410,6 +465,7 @@ mod tests {
             ],
             mlcp_recall_at_ttc_near_miss_rate: f64::NAN,
             ttc_recall_1s: f64::NAN,
+            paired: None,
         };
         let dir = std::env::temp_dir().join(format!("transfer_fa_plot_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

@@ -41,6 +41,10 @@ pub struct EvalReport {
     pub fault_accuracy: f64,
     /// Mean lead time (s) over collisions alerted at all.
     pub mean_lead_s: f64,
+    /// Per truth collision, in log order: alerted ≥ 1 s ahead (for paired comparisons of two
+    /// scorers on the same collisions).
+    #[serde(skip)]
+    pub collisions_alerted_1s: Vec<bool>,
 }
 
 fn ratio(a: usize, b: usize) -> f64 {
@@ -87,6 +91,7 @@ pub fn evaluate(
             continue;
         };
         r.n_collisions += 1;
+        r.collisions_alerted_1s.push(false);
         let hit = s.events.iter().find(|e| {
             e.kind == EventKind::Collision
                 && ((e.ego_id, e.other_id) == (a, b) || (e.ego_id, e.other_id) == (b, a))
@@ -95,6 +100,9 @@ pub fn evaluate(
         let Some(hit) = hit else { continue };
         r.n_detected += 1;
         if let Some(lead) = hit.lead_time_s {
+            if let Some(last) = r.collisions_alerted_1s.last_mut() {
+                *last = lead >= 1.0;
+            }
             r.alerted_1s += usize::from(lead >= 1.0);
             r.alerted_3s += usize::from(lead >= 3.0);
             lead_sum += lead;
