@@ -13,7 +13,7 @@ use crate::mlcp::experiments::{core_vs, lead_time, table1, Lineup};
 use crate::mlcp::lstm_net::LstmParams;
 use crate::mlcp::transfer::{self, Labels, Sweep};
 use crate::mlcp::{report, transfer_report, ForestParams, Mlcp, ModelSource};
-use crate::scan::MlcpScorer;
+use crate::scan::{MlcpScorer, OrTtc, WindowScorer};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 
@@ -60,6 +60,10 @@ pub struct EvalArgs {
     /// it, instead of the model's stored threshold.
     #[arg(long)]
     pub threshold_from_validation: bool,
+    /// `transfer`: score the union of the model and the TTC rule with this horizon (`scan
+    /// --or-ttc`) in place of the model alone; the sweep then moves the model's threshold.
+    #[arg(long, value_name = "SECONDS")]
+    pub or_ttc: Option<f64>,
     /// Which experiment to run.
     #[arg(long, value_enum, default_value = "all")]
     pub experiment: Experiment,
@@ -257,12 +261,19 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         .load()
         .with_context(|| format!("loading the model: {source}"))?
         .model;
-    let scorer = MlcpScorer::new(model);
+    let mut threshold = model.threshold();
+    let scorer: Box<dyn WindowScorer> = match args.or_ttc {
+        Some(s) if !(s.is_finite() && s > 0.0) => {
+            anyhow::bail!("--or-ttc {s}: the horizon must be a positive number of seconds")
+        }
+        Some(s) => Box::new(OrTtc::new(Box::new(MlcpScorer::new(model)), s)),
+        None => Box::new(MlcpScorer::new(model)),
+    };
+    let scorer = scorer.as_ref();
     let fault = crate::fault::FaultConfig::default();
-    let mut threshold = scorer.model().threshold();
     if args.threshold_from_validation {
         let val = corpus::load(&args.corpus, Part::Validation, args.corpus_format)?;
-        threshold = transfer::choose_threshold(&val, &scorer, &Sweep::default(), &fault)?;
+        threshold = transfer::choose_threshold(&val, scorer, &Sweep::default(), &fault)?;
         ctx.note(format!(
             "threshold {threshold:.2} chosen on the {} validation logs",
             val.len()
@@ -285,14 +296,7 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         format: &format,
         model: &name,
     };
-    let t = transfer::run(
-        &logs,
-        &scorer,
-        threshold,
-        &Sweep::default(),
-        &labels,
-        &fault,
-    )?;
+    let t = transfer::run(&logs, scorer, threshold, &Sweep::default(), &labels, &fault)?;
     let md = transfer_report::markdown(&t);
     write(&args.out, "transfer.md", &md)?;
     write(

@@ -18,7 +18,7 @@ use crate::scan::report::{
 };
 use crate::scan::severity::{severity, trace};
 use crate::scan::{
-    collision, scan_conditioned, EgoChoice, LogScan, MlcpScorer, ScanSettings, TtcRule,
+    collision, scan_conditioned, EgoChoice, LogScan, MlcpScorer, OrTtc, ScanSettings, TtcRule,
     WindowScorer,
 };
 use crate::storage::input::{list_inputs, Input, Kind, TempDir};
@@ -54,6 +54,10 @@ pub struct ScanArgs {
     /// seconds at constant velocity) instead of an MLCP: the baseline.
     #[arg(long, value_name = "SECONDS", conflicts_with = "model")]
     pub ttc: Option<f64>,
+    /// Alert when the model does or the time-to-collision rule with this horizon does (the
+    /// union of the two; the score is the model's, or 1 where the TTC rule fires).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "ttc")]
+    pub or_ttc: Option<f64>,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).
     #[arg(long, value_name = "LOCATION", default_value = "reports/scan")]
     pub out: String,
@@ -103,6 +107,7 @@ impl ScanArgs {
             paths,
             model: None,
             ttc: None,
+            or_ttc: None,
             out,
             shard: None,
             ego: None,
@@ -141,7 +146,15 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
             card: serde_json::json!({ "kind": "ttc_rule", "ttc_s": ttc_s }),
         });
     }
-    model_scorer(args.model.as_deref())
+    let mut choice = model_scorer(args.model.as_deref())?;
+    if let Some(ttc_s) = args.or_ttc {
+        if !(ttc_s.is_finite() && ttc_s > 0.0) {
+            anyhow::bail!("--or-ttc {ttc_s}: the horizon must be a positive number of seconds");
+        }
+        choice.scorer = Box::new(OrTtc::new(choice.scorer, ttc_s));
+        choice.card = serde_json::json!({ "kind": "or_ttc", "ttc_s": ttc_s, "model": choice.card });
+    }
+    Ok(choice)
 }
 
 fn model_scorer(path: Option<&Path>) -> anyhow::Result<ScorerChoice> {

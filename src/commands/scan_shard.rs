@@ -95,10 +95,12 @@ fn ids(
     scan: &impl serde::Serialize,
     fault: &impl serde::Serialize,
 ) -> Ids {
-    let model = match (model, args.ttc) {
-        (Some((_, sha)), _) => format!("sha256:{sha}"),
-        (None, Some(t)) => format!("ttc:{t}"),
-        (None, None) => "unknown".into(),
+    // The union with the TTC rule (`--or-ttc`) is another scorer than the model alone.
+    let model = match (model, args.ttc, args.or_ttc) {
+        (Some((_, sha)), _, Some(t)) => format!("sha256:{sha}|ttc:{t}"),
+        (Some((_, sha)), _, None) => format!("sha256:{sha}"),
+        (None, Some(t), _) => format!("ttc:{t}"),
+        (None, None, _) => "unknown".into(),
     };
     let key = serde_json::json!({
         "settings": scan,

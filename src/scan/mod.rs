@@ -50,6 +50,7 @@ pub mod events;
 pub mod exposure;
 pub mod manifest;
 mod model;
+pub mod or_ttc;
 mod pair;
 pub mod report;
 mod scorer;
@@ -59,6 +60,7 @@ pub mod shard;
 
 pub use events::{AlertGrouper, AlertRun, Event, EventKind};
 pub use model::MlcpScorer;
+pub use or_ttc::OrTtc;
 pub use pair::in_proximity;
 pub use scorer::{alert_level, TtcRule, WindowScorer, WindowTiming};
 

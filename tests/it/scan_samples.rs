@@ -146,6 +146,68 @@ fn a_threshold_override_alerts_like_the_stored_threshold() {
     );
 }
 
+/// `scan --or-ttc 2.5` alerts where the bundled model or the TTC rule does: every alert of
+/// either scorer on its own overlaps an alert of the union for the same pair, and the union
+/// adds none of its own. Bad horizons and `--ttc` with it are refused.
+#[test]
+fn or_ttc_alerts_the_union_of_the_model_and_the_ttc_rule() {
+    let csv = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs/csv");
+    let w = Workdir::new();
+    let scan = |out: &str, extra: &[&str]| {
+        let mut args = vec!["-q", "scan", csv.to_str().unwrap(), "--out", out];
+        args.extend_from_slice(extra);
+        let o = w.run(&args);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        let events = std::fs::read_to_string(w.path(&format!("{out}/events.csv"))).unwrap();
+        rows(&events)
+            .into_iter()
+            .filter(|e| e["kind"] == "alert")
+            .map(|e| {
+                let t = |k: &str| e[k].parse::<f64>().unwrap();
+                (
+                    e["log"].clone(),
+                    e["ego_id"].clone(),
+                    e["other_id"].clone(),
+                    t("start_t"),
+                    t("end_t"),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let union = scan("u", &["--or-ttc", "2.5"]);
+    let model = scan("m", &[]);
+    let ttc = scan("t", &["--ttc", "2.5"]);
+    assert!(!union.is_empty());
+    let overlaps = |a: &(String, String, String, f64, f64),
+                    b: &(String, String, String, f64, f64)| {
+        a.0 == b.0 && a.1 == b.1 && a.2 == b.2 && a.3 <= b.4 + 1e-9 && b.3 <= a.4 + 1e-9
+    };
+    for a in model.iter().chain(&ttc) {
+        assert!(
+            union.iter().any(|u| overlaps(a, u)),
+            "{a:?} not in {union:?}"
+        );
+    }
+    for u in &union {
+        assert!(
+            model.iter().chain(&ttc).any(|a| overlaps(a, u)),
+            "{u:?} from neither"
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(w.path("u/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["model_card"]["kind"], "or_ttc");
+    assert!(
+        summary["scorer"].as_str().unwrap().ends_with("|ttc<2.5s"),
+        "{summary}"
+    );
+    let bad = w.run(&["scan", csv.to_str().unwrap(), "--or-ttc=-1"]);
+    assert_eq!(bad.status.code(), Some(1), "{}", stderr(&bad));
+    assert!(stderr(&bad).contains("--or-ttc -1"), "{}", stderr(&bad));
+    let both = w.run(&["scan", csv.to_str().unwrap(), "--or-ttc", "2", "--ttc", "2"]);
+    assert_eq!(both.status.code(), Some(2), "{}", stderr(&both));
+}
+
 /// The sample logs' events with the TTC rule (no model, so retraining cannot move them), every
 /// column, pinned to `tests/data/sample_events_ttc.csv`: speed work on the scan (road-frame
 /// searches, conditioning, contact tests) must not change a single figure. Regenerate the file

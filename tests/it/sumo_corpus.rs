@@ -2,7 +2,8 @@
 //! with its own oriented-box check) through the real binary: `scan` reads every log in both
 //! formats, finds every truth collision at the truth's contact time (± 0.1 s) for the truth's
 //! pair and no collision elsewhere, and the CSV and MCAP copies of a log give the same events.
-//! The same holds for the extra validation corpus (`validation/sumo-extra/`, MCAP only).
+//! The same holds for the extra validation corpus (`validation/sumo-extra/`, MCAP only) and the
+//! fresh collision hold-out (`validation/sumo-fresh/`, MCAP only, every log reported).
 //! `eval --experiment transfer` runs on the validation part and writes its reports.
 
 use crate::common;
@@ -126,6 +127,23 @@ fn the_extra_validation_corpus_reads_and_matches_its_truth() {
     assert!(
         truth.iter().all(|t| t["split"] == "validation"),
         "the extra corpus is for choosing only: every log in the validation split"
+    );
+    let checked = collisions_match_truth(name);
+    assert!(checked >= 50, "{checked} collisions checked");
+}
+
+#[test]
+fn the_fresh_collision_hold_out_reads_and_matches_its_truth() {
+    let name = "validation/sumo-fresh";
+    let truth = truth_of(name);
+    assert!(
+        truth.len() >= 100,
+        "the fresh corpus has {} logs",
+        truth.len()
+    );
+    assert!(
+        truth.iter().all(|t| t["split"] == "reported"),
+        "a hold-out: every log in the reported split"
     );
     let checked = collisions_match_truth(name);
     assert!(checked >= 50, "{checked} collisions checked");
