@@ -103,8 +103,9 @@ fn cell(r: &EvalReport) -> String {
         )
     } else {
         format!(
-            "{} alerts in {} h ({} / h)",
+            "{} alert{} in {} h ({} / h)",
             r.safe_alerts,
+            if r.safe_alerts == 1 { "" } else { "s" },
             num(r.safe_hours, 3),
             num(r.false_alerts_per_hour, 1)
         )

@@ -54,7 +54,8 @@ pub struct QueryArgs {
     /// this binary; `mlcp-audit model show` prints its card).
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
-    /// Alert threshold on the model's score in [0, 1] (default: the model's calibrated one).
+    /// Alert threshold on the model's score in [0, 1]: alert when the score is strictly above it,
+    /// as with the model's stored threshold (the default).
     #[arg(long, value_name = "P")]
     pub threshold: Option<f64>,
     /// Print the answer as JSON on stdout.

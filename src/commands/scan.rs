@@ -70,7 +70,8 @@ pub struct ScanArgs {
     /// The actor to scan as the ego (logs without an ego: every vehicle in turn when omitted).
     #[arg(long)]
     pub ego: Option<u64>,
-    /// Alert threshold on the model's score in [0, 1] (default: the model's calibrated one).
+    /// Alert threshold on the model's score in [0, 1]: alert when the score is strictly above it,
+    /// as with the model's stored threshold (the default).
     #[arg(long)]
     pub threshold: Option<f64>,
     /// Worker threads (default: all cores).

@@ -91,8 +91,14 @@ fn uncertainty(s: &mut String, t: &Transfer) {
     if let Some(p) = &t.paired {
         let _ = writeln!(
             s,
-            "\nPaired on the same {} collisions (alerted ≥ 1 s ahead): both {}, the MLCP only {}, the TTC rule only {}, neither {}; exact two-sided McNemar p = {:.3}.",
-            p.collisions, p.both, p.mlcp_only, p.ttc_only, p.neither, p.p_value
+            "\nPaired on the same {} collisions (alerted ≥ 1 s ahead): both {}, {} only {}, the TTC rule only {}, neither {}; exact two-sided McNemar p = {:.3}.",
+            p.collisions,
+            p.both,
+            t.side_by_side.first().map_or("the MLCP", |r| r.scorer.as_str()),
+            p.mlcp_only,
+            p.ttc_only,
+            p.neither,
+            p.p_value
         );
     }
 }
@@ -103,6 +109,13 @@ pub fn markdown(t: &Transfer) -> String {
         "# Transfer: a bundled-simulator model on the SUMO corpus\n\n{} logs of the `{}` part, read from {}; model: {}. Scored with `scan` (the library's scan path). A collision counts as alerted ≥ X s when the scan found it within 0.2 s of the truth's contact time and an alert of the same pair started ≥ X s before it.\n\n",
         t.n_logs, t.part, t.format, t.model
     );
+    if let Some(union) = t.side_by_side.first().filter(|r| r.scorer.contains('|')) {
+        let _ = writeln!(
+            s,
+            "The MLCP scorer here is the union `{}` (`--or-ttc`): its rows and the sweep's MLCP points count an alert of either; the sweep moves the model's threshold.\n",
+            union.scorer
+        );
+    }
     side_by_side_rows(&mut s, &t.side_by_side);
     uncertainty(&mut s, t);
     if t.ttc_recall_1s.is_nan() {
@@ -415,7 +428,7 @@ mod tests {
             "{md}"
         );
         assert!(
-            md.contains("both 1, the MLCP only 0, the TTC rule only 2, neither 1; exact two-sided McNemar p = 0.500"),
+            md.contains("both 1, mlcp only 0, the TTC rule only 2, neither 1; exact two-sided McNemar p = 0.500"),
             "{md}"
         );
         assert!(families_csv(&t)
