@@ -118,11 +118,13 @@ mod tests {
     use crate::scan::scripted::cut_in_and_ordinary;
     use crate::scan::{scan_frame, EventKind, ScanSettings};
 
-    /// Scores 0 everywhere: with it, the union is the TTC rule.
-    struct Never;
-    impl WindowScorer for Never {
+    /// Scores `score` everywhere from `nf` feature columns, each the window's end time, and
+    /// checks that it is given only its own columns. `Fixed(0.0, 2)` is silent: with it the
+    /// union is the TTC rule.
+    struct Fixed(f64, usize);
+    impl WindowScorer for Fixed {
         fn name(&self) -> String {
-            "never".into()
+            if self.0 == 0.0 { "never" } else { "fixed" }.into()
         }
         fn timing(&self) -> WindowTiming {
             WindowTiming {
@@ -132,7 +134,7 @@ mod tests {
             }
         }
         fn n_features(&self) -> usize {
-            2
+            self.1
         }
         fn features(
             &self,
@@ -147,10 +149,11 @@ mod tests {
             true
         }
         fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>) {
-            assert_eq!(rows.len() % 2, 0, "the model sees its own columns only");
-            assert!(rows.chunks_exact(2).all(|r| r[0] == r[1]));
+            let nf = self.1;
+            assert_eq!(rows.len() % nf, 0, "the model sees its own columns only");
+            assert!(rows.chunks_exact(nf).all(|r| r.iter().all(|&x| x == r[0])));
             out.clear();
-            out.extend(rows.chunks_exact(2).map(|_| 0.0));
+            out.extend(rows.chunks_exact(nf).map(|_| self.0));
         }
         fn threshold(&self) -> f64 {
             0.5
@@ -169,7 +172,7 @@ mod tests {
     #[test]
     fn the_union_with_a_silent_model_alerts_as_the_ttc_rule_does() {
         let (cut, safe) = cut_in_and_ordinary();
-        let or = OrTtc::new(Box::new(Never), 2.5);
+        let or = OrTtc::new(Box::new(Fixed(0.0, 2)), 2.5);
         assert_eq!(or.name(), "never|ttc<2.5s");
         assert_eq!(or.n_features(), 3);
         assert_eq!(or.timing().lead_s, 2.5);
@@ -177,43 +180,13 @@ mod tests {
         let got = alerts(&cut, &or);
         assert!(!got.is_empty(), "the cut-in is alerted");
         assert_eq!(got, alerts(&cut, &ttc));
-        assert_eq!(alerts(&cut, &Never), vec![]);
+        assert_eq!(alerts(&cut, &Fixed(0.0, 2)), vec![]);
         assert_eq!(alerts(&safe, &or), alerts(&safe, &ttc));
     }
 
     #[test]
     fn a_ttc_alert_raises_the_score_to_one_and_keeps_the_model_score_elsewhere() {
-        struct Half;
-        impl WindowScorer for Half {
-            fn name(&self) -> String {
-                "half".into()
-            }
-            fn timing(&self) -> WindowTiming {
-                Never.timing()
-            }
-            fn n_features(&self) -> usize {
-                1
-            }
-            fn features(
-                &self,
-                _: &RoadFrame,
-                _: &Traffic,
-                _: &ActorTrack,
-                _: &ActorTrack,
-                _: f64,
-                _: &mut [f64],
-            ) -> bool {
-                true
-            }
-            fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>) {
-                out.clear();
-                out.extend(rows.iter().map(|_| 0.4));
-            }
-            fn threshold(&self) -> f64 {
-                0.5
-            }
-        }
-        let or = OrTtc::new(Box::new(Half), 2.5);
+        let or = OrTtc::new(Box::new(Fixed(0.4, 1)), 2.5);
         let mut out = Vec::new();
         // Rows: (model feature, TTC): 1 s and beyond the horizon.
         or.score_batch(&[0.0, 1.0, 0.0, f64::INFINITY], &mut out);

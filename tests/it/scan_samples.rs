@@ -94,6 +94,23 @@ fn bundled_model_alerts_sample_collisions_ahead_and_is_quiet_on_safe_logs() {
     }
 }
 
+/// `events.csv` of `scan DIR --out OUT EXTRA…` in `w` (which must find something: exit 3).
+fn scan_events(w: &Workdir, dir: &Path, out: &str, extra: &[&str]) -> String {
+    let mut args = vec!["-q", "scan", dir.to_str().unwrap(), "--out", out];
+    args.extend_from_slice(extra);
+    let o = w.run(&args);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    std::fs::read_to_string(w.path(&format!("{out}/events.csv"))).unwrap()
+}
+
+/// The alert rows of an `events.csv`.
+fn alerts_of(events: &str) -> Vec<HashMap<String, String>> {
+    rows(events)
+        .into_iter()
+        .filter(|e| e["kind"] == "alert")
+        .collect()
+}
+
 /// `scan --threshold P` alerts as a model storing P would: strictly above P (the card's rule),
 /// not at P. An override equal to the stored threshold changes nothing, and an override equal
 /// to an alert's peak vote share removes that alert.
@@ -101,12 +118,12 @@ fn bundled_model_alerts_sample_collisions_ahead_and_is_quiet_on_safe_logs() {
 fn a_threshold_override_alerts_like_the_stored_threshold() {
     let highd = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs/highd");
     let w = Workdir::new();
-    let scan = |out: &str, extra: &[&str]| {
-        let mut args = vec!["-q", "scan", highd.to_str().unwrap(), "--out", out];
-        args.extend_from_slice(extra);
-        let o = w.run(&args);
-        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-        std::fs::read_to_string(w.path(&format!("{out}/events.csv"))).unwrap()
+    let scan = |out: &str, extra: &[&str]| scan_events(&w, &highd, out, extra);
+    let peaks_of = |events: &str| -> Vec<f64> {
+        alerts_of(events)
+            .iter()
+            .map(|e| e["peak_score"].parse().unwrap())
+            .collect()
     };
     let stored = scan("a", &[]);
     let summary: serde_json::Value =
@@ -124,19 +141,10 @@ fn a_threshold_override_alerts_like_the_stored_threshold() {
         stored,
         "an override equal to the stored threshold"
     );
-    let peaks: Vec<f64> = rows(&stored)
-        .iter()
-        .filter(|e| e["kind"] == "alert")
-        .map(|e| e["peak_score"].parse().unwrap())
-        .collect();
+    let peaks = peaks_of(&stored);
     assert!(peaks.len() >= 2, "{stored}");
     let lowest = peaks.iter().copied().fold(f64::INFINITY, f64::min);
-    let higher = rows(&scan("c", &["--threshold", &lowest.to_string()]));
-    let alerts: Vec<f64> = higher
-        .iter()
-        .filter(|e| e["kind"] == "alert")
-        .map(|e| e["peak_score"].parse().unwrap())
-        .collect();
+    let alerts = peaks_of(&scan("c", &["--threshold", &lowest.to_string()]));
     assert!(alerts.iter().all(|&p| p > lowest), "{alerts:?} at {lowest}");
     // The stronger alerts stay.
     let highest = peaks.iter().copied().fold(0.0, f64::max);
@@ -154,14 +162,8 @@ fn or_ttc_alerts_the_union_of_the_model_and_the_ttc_rule() {
     let csv = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs/csv");
     let w = Workdir::new();
     let scan = |out: &str, extra: &[&str]| {
-        let mut args = vec!["-q", "scan", csv.to_str().unwrap(), "--out", out];
-        args.extend_from_slice(extra);
-        let o = w.run(&args);
-        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-        let events = std::fs::read_to_string(w.path(&format!("{out}/events.csv"))).unwrap();
-        rows(&events)
+        alerts_of(&scan_events(&w, &csv, out, extra))
             .into_iter()
-            .filter(|e| e["kind"] == "alert")
             .map(|e| {
                 let t = |k: &str| e[k].parse::<f64>().unwrap();
                 (

@@ -115,38 +115,34 @@ fn scan_reads_the_corpus_and_finds_collisions_at_the_truth_contact_time() {
     assert!(checked >= 100, "{checked} collisions checked");
 }
 
-#[test]
-fn the_extra_validation_corpus_reads_and_matches_its_truth() {
-    let name = "validation/sumo-extra";
+/// A corpus whose every log is in one split (`split`): at least `min_logs` of them, and at
+/// least 50 collisions found at the truth's contact time.
+fn one_split_corpus_matches_truth(name: &str, split: &str, min_logs: usize, why: &str) {
     let truth = truth_of(name);
-    assert!(
-        truth.len() >= 60,
-        "the extra corpus has {} logs",
-        truth.len()
-    );
-    assert!(
-        truth.iter().all(|t| t["split"] == "validation"),
-        "the extra corpus is for choosing only: every log in the validation split"
-    );
+    assert!(truth.len() >= min_logs, "{name} has {} logs", truth.len());
+    assert!(truth.iter().all(|t| t["split"] == split), "{why}");
     let checked = collisions_match_truth(name);
     assert!(checked >= 50, "{checked} collisions checked");
 }
 
 #[test]
+fn the_extra_validation_corpus_reads_and_matches_its_truth() {
+    one_split_corpus_matches_truth(
+        "validation/sumo-extra",
+        "validation",
+        60,
+        "the extra corpus is for choosing only: every log in the validation split",
+    );
+}
+
+#[test]
 fn the_fresh_collision_hold_out_reads_and_matches_its_truth() {
-    let name = "validation/sumo-fresh";
-    let truth = truth_of(name);
-    assert!(
-        truth.len() >= 100,
-        "the fresh corpus has {} logs",
-        truth.len()
+    one_split_corpus_matches_truth(
+        "validation/sumo-fresh",
+        "reported",
+        100,
+        "a hold-out: every log in the reported split",
     );
-    assert!(
-        truth.iter().all(|t| t["split"] == "reported"),
-        "a hold-out: every log in the reported split"
-    );
-    let checked = collisions_match_truth(name);
-    assert!(checked >= 50, "{checked} collisions checked");
 }
 
 #[test]
