@@ -61,6 +61,7 @@ fn event(kind: EventKind, t: f64, lead: Option<f64>, ego_fault: bool) -> Event {
         peak_t: (kind == EventKind::Alert).then_some(t + 0.4),
         collision_t: lead.map(|l| t + l),
         lead_time_s: lead,
+        source: None,
         fault: FaultVerdict {
             at_fault: if ego_fault { Party::Ego } else { Party::Other },
             at_fault_id: Some(u64::from(!ego_fault)),

@@ -1,5 +1,6 @@
 //! Scanning speed: a 1-hour 20 Hz log with the ego and 8 others all in proximity, frame → events
-//! (MLCP and TTC rule) and end to end from a ROS 2 MCAP bag (zstd chunks), plus the ros2
+//! (MLCP and TTC rule) and end to end from a ROS 2 MCAP bag (zstd chunks; the MLCP alone and
+//! the bundled card's default alert policy), plus the ros2
 //! helper's lighter synthetic traffic; and the `scan` command over 1,000
 //! small logs. Inputs are built at run time; the model is the bundled one when it exists
 //! (`models/default.mlcp` or `$MLCP_AUDIT_MODEL`), else a fixture forest trained on scripted
@@ -18,7 +19,7 @@ use mlcp_audit::ingest::ros2::bag_writer::{self, WriteOptions};
 use mlcp_audit::ingest::ros2::synth::synthetic_frame;
 use mlcp_audit::ingest::{read_log, ReadOptions};
 use mlcp_audit::scan::scripted::{frame, pace_pack};
-use mlcp_audit::scan::{scan_frame, MlcpScorer, ScanSettings, TtcRule};
+use mlcp_audit::scan::{scan_frame, MlcpScorer, Policy, ScanSettings, TtcRule};
 use std::time::Duration;
 
 // The binary's allocator (src/main.rs), so that the bench measures what the tool does.
@@ -36,6 +37,9 @@ fn one_hour(c: &mut Criterion) {
     let frame = dense_hour();
     let light = synthetic_frame(3600.0, 20.0, 8, 42).expect("synthetic frame");
     let scorer = MlcpScorer::new(scan_common::bundled_or_fixture_model());
+    // What plain `scan` runs: the card's alert policy (the bundled model's is the model or the
+    // TTC rule; the fixture has none, so it is the model alone).
+    let (default_scorer, _) = Policy::Stored.scorer(scan_common::bundled_or_fixture_model());
     let settings = ScanSettings::default();
     let fault = FaultConfig::default();
     let dir = tempfile::tempdir().expect("temp dir");
@@ -83,6 +87,12 @@ fn one_hour(c: &mut Criterion) {
         b.iter(|| {
             let log = read_log(&bag, &ReadOptions::default()).expect("read bag");
             scan_frame(&log.frame, &scorer, &settings, &fault).expect("scan")
+        })
+    });
+    g.bench_function("mcap_to_events_default", |b| {
+        b.iter(|| {
+            let log = read_log(&bag, &ReadOptions::default()).expect("read bag");
+            scan_frame(&log.frame, default_scorer.as_ref(), &settings, &fault).expect("scan")
         })
     });
     g.bench_function("synthetic_traffic_mcap_to_events_mlcp", |b| {

@@ -41,6 +41,7 @@ fn fleet_scan(dir: &Path) {
                     peak_t: (kind == EventKind::Alert).then_some(t + 0.4),
                     collision_t: collides.then_some(t + 10.0 + lead),
                     lead_time_s: collides.then_some(lead),
+                    source: None,
                     fault: FaultVerdict {
                         at_fault: fault,
                         at_fault_id: Some(if fault == Party::Ego { 0 } else { 1 }),

@@ -3,6 +3,8 @@
 # recipe, then training with the settings chosen on validation data (README, "The bundled
 # model"). The alert threshold 0.3 was chosen on the SUMO ordinary corpus's validation part
 # (reports/eval-transfer-choice/selection_rule.md, stop 27), so it is stored, not re-fitted.
+# The default alert policy, the model at 0.4 or the TTC rule at 2.5 s, was chosen on the same
+# validation logs (selection_rule.md, stop 28) and is stored on the card too.
 # Usage: scripts/rebuild_model.sh [DATA_DIR]   (default data/gen-default; gitignored)
 set -eu
 cd "$(dirname "$0")/.."
@@ -12,4 +14,5 @@ cargo build --release --quiet
 rm -rf "$data"
 "$bin" generate --seed 0 --scenarios 60 --out "$data"
 "$bin" train --data "$data" --out models/default.mlcp --seed 0 --max-depth 16 --min-samples-leaf 10 \
-    --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.05 --threshold 0.3
+    --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.05 --threshold 0.3 \
+    --or-ttc 2.5 --or-ttc-threshold 0.4

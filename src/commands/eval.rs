@@ -13,7 +13,7 @@ use crate::mlcp::experiments::{core_vs, lead_time, table1, Lineup};
 use crate::mlcp::lstm_net::LstmParams;
 use crate::mlcp::transfer::{self, Labels, Sweep};
 use crate::mlcp::{report, transfer_report, ForestParams, Mlcp, ModelSource};
-use crate::scan::{MlcpScorer, OrTtc, WindowScorer};
+use crate::scan::Policy;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 
@@ -60,10 +60,15 @@ pub struct EvalArgs {
     /// it, instead of the model's stored threshold.
     #[arg(long)]
     pub threshold_from_validation: bool,
-    /// `transfer`: score the union of the model and the TTC rule with this horizon (`scan
-    /// --or-ttc`) in place of the model alone; the sweep then moves the model's threshold.
+    /// `transfer`: score the union of the model (at its stored threshold) and the TTC rule with
+    /// this horizon (`scan --or-ttc`); the sweep then moves the model's threshold. Without it
+    /// or --model-only, the model's card decides, as in `scan`.
     #[arg(long, value_name = "SECONDS")]
     pub or_ttc: Option<f64>,
+    /// `transfer`: score the model alone at its stored threshold, ignoring its card's alert
+    /// policy (`scan --model-only`).
+    #[arg(long, conflicts_with = "or_ttc")]
+    pub model_only: bool,
     /// Which experiment to run.
     #[arg(long, value_enum, default_value = "all")]
     pub experiment: Experiment,
@@ -257,18 +262,13 @@ fn run_table1(
 
 fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     let source = ModelSource::resolve(args.model.as_deref());
-    let model = source
+    let loaded = source
         .load()
-        .with_context(|| format!("loading the model: {source}"))?
-        .model;
-    let mut threshold = model.threshold();
-    let scorer: Box<dyn WindowScorer> = match args.or_ttc {
-        Some(s) if !(s.is_finite() && s > 0.0) => {
-            anyhow::bail!("--or-ttc {s}: the horizon must be a positive number of seconds")
-        }
-        Some(s) => Box::new(OrTtc::new(Box::new(MlcpScorer::new(model)), s)),
-        None => Box::new(MlcpScorer::new(model)),
-    };
+        .with_context(|| format!("loading the model: {source}"))?;
+    let (model, sha256) = (loaded.model, loaded.sha256);
+    let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
+    let (scorer, _) = policy.scorer(model);
+    let mut threshold = scorer.threshold();
     let scorer = scorer.as_ref();
     let fault = crate::fault::FaultConfig::default();
     if args.threshold_from_validation {
@@ -290,7 +290,11 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         args.corpus.display(),
         source
     ));
-    let name = source.label();
+    let name = format!(
+        "{} (SHA-256 {sha256}), scored as `{}`",
+        source.label(),
+        scorer.name()
+    );
     let labels = Labels {
         part: &part,
         format: &format,

@@ -9,7 +9,7 @@ use crate::mlcp::{Mlcp, ModelSource};
 use crate::query::plot::write_plot;
 use crate::query::render::render;
 use crate::query::{query, QuerySettings, Selection};
-use crate::scan::MlcpScorer;
+use crate::scan::Policy;
 use crate::storage::input::read_location;
 use anyhow::Context;
 use std::path::PathBuf;
@@ -55,9 +55,18 @@ pub struct QueryArgs {
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
     /// Alert threshold on the model's score in [0, 1]: alert when the score is strictly above it,
-    /// as with the model's stored threshold (the default).
+    /// as with the model's stored threshold (default: the stored one, or the one the card's
+    /// alert policy gives the model within the union).
     #[arg(long, value_name = "P")]
     pub threshold: Option<f64>,
+    /// Alert with the model alone at its stored threshold, ignoring its card's alert policy
+    /// (the bundled model's is the model or the time-to-collision rule, as in `scan`).
+    #[arg(long, conflicts_with = "or_ttc")]
+    pub model_only: bool,
+    /// Alert where the model (at its stored threshold) or the time-to-collision rule with this
+    /// horizon does (`scan --or-ttc`).
+    #[arg(long, value_name = "SECONDS")]
+    pub or_ttc: Option<f64>,
     /// Print the answer as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -125,13 +134,14 @@ pub fn run(ctx: &Ctx, args: &QueryArgs) -> anyhow::Result<Outcome> {
             p.display()
         );
     }
-    let scorer = MlcpScorer::new(load_model(args.model.as_ref())?);
+    let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
+    let (scorer, _) = policy.scorer(load_model(args.model.as_ref())?);
     let opts = ReadOptions {
         ego_id: args.ego,
         ..ReadOptions::default()
     };
     let log = read_location(&args.log, &opts).context("reading the log")?;
-    let report = query(&log.frame, &args.log.to_string(), &scorer, &s)?;
+    let report = query(&log.frame, &args.log.to_string(), scorer.as_ref(), &s)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

@@ -18,8 +18,7 @@ use crate::scan::report::{
 };
 use crate::scan::severity::{severity, trace};
 use crate::scan::{
-    collision, scan_conditioned, EgoChoice, LogScan, MlcpScorer, OrTtc, ScanSettings, TtcRule,
-    WindowScorer,
+    collision, scan_conditioned, EgoChoice, LogScan, Policy, ScanSettings, TtcRule, WindowScorer,
 };
 use crate::storage::input::{list_inputs, Input, Kind, TempDir};
 use crate::storage::out::OutDir;
@@ -54,10 +53,16 @@ pub struct ScanArgs {
     /// seconds at constant velocity) instead of an MLCP: the baseline.
     #[arg(long, value_name = "SECONDS", conflicts_with = "model")]
     pub ttc: Option<f64>,
-    /// Alert when the model does or the time-to-collision rule with this horizon does (the
-    /// union of the two; the score is the model's, or 1 where the TTC rule fires).
+    /// Alert when the model (at its stored threshold) does or the time-to-collision rule with
+    /// this horizon does (the union of the two; the score is the model's, or 1 where the TTC
+    /// rule fires). Without it, the model's card decides: the bundled model's alert policy is
+    /// such a union (`mlcp-audit model show`).
     #[arg(long, value_name = "SECONDS", conflicts_with = "ttc")]
     pub or_ttc: Option<f64>,
+    /// Alert with the model alone at its stored threshold, ignoring its card's alert policy
+    /// (the bundled model's is the model or the TTC rule).
+    #[arg(long, conflicts_with_all = ["ttc", "or_ttc"])]
+    pub model_only: bool,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).
     #[arg(long, value_name = "LOCATION", default_value = "reports/scan")]
     pub out: String,
@@ -71,7 +76,8 @@ pub struct ScanArgs {
     #[arg(long)]
     pub ego: Option<u64>,
     /// Alert threshold on the model's score in [0, 1]: alert when the score is strictly above it,
-    /// as with the model's stored threshold (the default).
+    /// as with the model's stored threshold (default: the stored one, or the one the card's
+    /// alert policy gives the model within the union).
     #[arg(long)]
     pub threshold: Option<f64>,
     /// Worker threads (default: all cores).
@@ -109,6 +115,7 @@ impl ScanArgs {
             model: None,
             ttc: None,
             or_ttc: None,
+            model_only: false,
             out,
             shard: None,
             ego: None,
@@ -147,18 +154,11 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
             card: serde_json::json!({ "kind": "ttc_rule", "ttc_s": ttc_s }),
         });
     }
-    let mut choice = model_scorer(args.model.as_deref())?;
-    if let Some(ttc_s) = args.or_ttc {
-        if !(ttc_s.is_finite() && ttc_s > 0.0) {
-            anyhow::bail!("--or-ttc {ttc_s}: the horizon must be a positive number of seconds");
-        }
-        choice.scorer = Box::new(OrTtc::new(choice.scorer, ttc_s));
-        choice.card = serde_json::json!({ "kind": "or_ttc", "ttc_s": ttc_s, "model": choice.card });
-    }
-    Ok(choice)
+    let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
+    model_scorer(args.model.as_deref(), policy)
 }
 
-fn model_scorer(path: Option<&Path>) -> anyhow::Result<ScorerChoice> {
+fn model_scorer(path: Option<&Path>, policy: Policy) -> anyhow::Result<ScorerChoice> {
     let source = ModelSource::resolve(path);
     if let ModelSource::File(p) = &source {
         if !p.exists() {
@@ -174,9 +174,15 @@ fn model_scorer(path: Option<&Path>) -> anyhow::Result<ScorerChoice> {
     let loaded = source
         .load()
         .with_context(|| format!("loading the model: {source}"))?;
-    let card = serde_json::to_value(loaded.model.card())?;
+    let mut card = serde_json::to_value(loaded.model.card())?;
+    let (scorer, union) = policy.scorer(loaded.model);
+    if let Some((ttc_s, threshold)) = union {
+        card = serde_json::json!({
+            "kind": "or_ttc", "ttc_s": ttc_s, "threshold": threshold, "model": card
+        });
+    }
     Ok(ScorerChoice {
-        scorer: Box::new(MlcpScorer::new(loaded.model)),
+        scorer,
         model: Some((source.label(), loaded.sha256)),
         card,
     })

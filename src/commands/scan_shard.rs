@@ -95,9 +95,11 @@ fn ids(
     scan: &impl serde::Serialize,
     fault: &impl serde::Serialize,
 ) -> Ids {
-    // The union with the TTC rule (`--or-ttc`) is another scorer than the model alone.
+    // The union with the TTC rule (`--or-ttc`) is another scorer than the model alone, and
+    // `--model-only` another than the card's alert policy (which the model's bytes hold).
     let model = match (model, args.ttc, args.or_ttc) {
         (Some((_, sha)), _, Some(t)) => format!("sha256:{sha}|ttc:{t}"),
+        (Some((_, sha)), _, None) if args.model_only => format!("sha256:{sha}|model-only"),
         (Some((_, sha)), _, None) => format!("sha256:{sha}"),
         (None, Some(t), _) => format!("ttc:{t}"),
         (None, None, _) => "unknown".into(),

@@ -110,6 +110,16 @@ pub struct TrainArgs {
     /// false-alert rates observed at P; --alert-fpr then bounds nothing.
     #[arg(long, value_name = "P")]
     pub threshold: Option<f64>,
+    /// Store a default alert policy on the card: `scan` then alerts where the model does or
+    /// the time-to-collision rule with this horizon does (`scan --or-ttc`), unless it is given
+    /// `--model-only`. For a policy chosen outside training (e.g. on validation logs); needs
+    /// --or-ttc-threshold.
+    #[arg(long, value_name = "SECONDS", requires = "or_ttc_threshold")]
+    pub or_ttc: Option<f64>,
+    /// With --or-ttc: the model's threshold within the union (alert when its score is strictly
+    /// above P); the model alone keeps the stored threshold.
+    #[arg(long, value_name = "P", requires = "or_ttc")]
+    pub or_ttc_threshold: Option<f64>,
 }
 
 /// Hyperparameters a `--config` TOML file may set.
@@ -194,6 +204,12 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     if let Some(p) = args.threshold {
         c.push_str(&format!(" --threshold {p}"));
     }
+    if let Some(s) = args.or_ttc {
+        c.push_str(&format!(" --or-ttc {s}"));
+    }
+    if let Some(p) = args.or_ttc_threshold {
+        c.push_str(&format!(" --or-ttc-threshold {p}"));
+    }
     if !args.ablate.is_empty() {
         let names: Vec<&str> = args.ablate.iter().map(|n| n.trim()).collect();
         c.push_str(&format!(" --ablate {}", names.join(",")));
@@ -259,6 +275,16 @@ fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
             anyhow::bail!("--threshold must be a vote share in [0, 1), got {p}")
         }
         _ => {}
+    }
+    if let Some(s) = args.or_ttc {
+        if !(s.is_finite() && s > 0.0) {
+            anyhow::bail!("--or-ttc {s}: the horizon must be a positive number of seconds");
+        }
+    }
+    if let Some(p) = args.or_ttc_threshold {
+        if !(0.0..1.0).contains(&p) {
+            anyhow::bail!("--or-ttc-threshold must be a score in [0, 1), got {p}");
+        }
     }
     for (flag, v) in [
         ("--sliding-negatives", args.sliding_negatives),
@@ -448,6 +474,16 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
             .collect(),
         sliding,
         sliding_positives: sliding_pos,
+        alert_policy: args
+            .or_ttc
+            .zip(args.or_ttc_threshold)
+            .map(|(ttc_s, threshold)| crate::mlcp::card::AlertPolicy {
+                ttc_s,
+                threshold,
+                method: format!(
+                    "given by `train --or-ttc {ttc_s} --or-ttc-threshold {threshold}`, chosen outside training (e.g. on validation logs)"
+                ),
+            }),
         recipe: crate::mlcp::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {
             crate::mlcp::recipe::Recipe {
                 rebuild: crate::mlcp::recipe::REBUILD_COMMAND.into(),

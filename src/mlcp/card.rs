@@ -45,6 +45,22 @@ pub struct ModelCard {
     /// counted in the data and split tables.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sliding_positives: Option<SlidingPositives>,
+    /// The default alert policy when it is more than the model alone (`train --or-ttc`);
+    /// absent: the model alone at [`ThresholdInfo::value`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alert_policy: Option<AlertPolicy>,
+}
+
+/// `train --or-ttc S --or-ttc-threshold P`: by default `scan` alerts where the model's score
+/// is strictly above `threshold` or the time-to-collision rule with horizon `ttc_s` fires
+/// (`scan --model-only` scores with the model alone at [`ThresholdInfo::value`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct AlertPolicy {
+    pub ttc_s: f64,
+    /// The model's threshold within the union.
+    pub threshold: f64,
+    /// How the policy was chosen (given by `train`, from outside training).
+    pub method: String,
 }
 
 /// `train --sliding-positives H`: positive windows ending X + R … X + `up_to_s` seconds
@@ -124,6 +140,17 @@ pub struct ThresholdInfo {
     /// as they did.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub fixed: bool,
+    /// Which negatives `n_calibration_negatives` counts when they are not the calibration
+    /// part's (`train --threshold-folds`: out-of-fold negatives); absent: the calibration part's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub negatives: Option<String>,
+}
+
+impl ThresholdInfo {
+    /// The negatives the threshold's rates are observed on, as the card's text names them.
+    pub fn negatives_name(&self) -> &str {
+        self.negatives.as_deref().unwrap_or("calibration negatives")
+    }
 }
 
 /// How often the forest splits on one per-step feature (summed over the window's steps).
@@ -152,7 +179,7 @@ impl ModelCard {
         if let Some(p) = &self.params {
             let _ = writeln!(
                 s,
-                "## Model\n\nRandom forest ({:?} backend): {} trees, max depth {}, min samples per leaf {}, features per split {}, seed {}; {} nodes in all. Score = share of trees voting collision.\n",
+                "## Model\n\nRandom forest ({:?} backend): {} trees, max depth {}, min samples per leaf {}, features per split {}, seed {}; {} nodes in all. Score = share of trees voting collision (a tree votes ½ where its leaf holds as many training windows of each label, bootstrap repeats counted).\n",
                 p.backend, p.n_trees, p.max_depth, p.min_samples_leaf,
                 p.mtry.map_or("√features".to_string(), |m| m.to_string()), p.seed, self.metrics.n_nodes
             );
@@ -257,16 +284,23 @@ impl ModelCard {
         if t.fixed {
             let _ = writeln!(
                 s,
-                "## Alert threshold\n\nAlert when the vote share > **{:.4}**.\n\nHow it was set: {}. Observed false-alert rate at it: {:.4} on the {} calibration negatives, {:.4} on test.\n",
+                "## Alert threshold\n\nAlert when the vote share > **{:.4}**.\n\nHow it was set: {}. Observed false-alert rate at it: {:.4} on the {} {}, {:.4} on test.\n",
                 t.value, t.method, t.calibration_false_alert_rate, t.n_calibration_negatives,
-                t.test_false_alert_rate
+                t.negatives_name(), t.test_false_alert_rate
             );
         } else {
             let _ = writeln!(
                 s,
-                "## Alert threshold\n\nAlert when the vote share > **{:.4}**.\n\nHow it was set: {}. It bounds the false-alert rate on negative windows at α = {} (given windows exchangeable with the {} calibration negatives). Observed false-alert rate: {:.4} on calibration, {:.4} on test.\n",
-                t.value, t.method, t.alert_fpr, t.n_calibration_negatives,
+                "## Alert threshold\n\nAlert when the vote share > **{:.4}**.\n\nHow it was set: {}. It bounds the false-alert rate on negative windows at α = {} (given windows exchangeable with the {} {}). Observed false-alert rate: {:.4} on them, {:.4} on test.\n",
+                t.value, t.method, t.alert_fpr, t.n_calibration_negatives, t.negatives_name(),
                 t.calibration_false_alert_rate, t.test_false_alert_rate
+            );
+        }
+        if let Some(a) = &self.alert_policy {
+            let _ = writeln!(
+                s,
+                "## Alert policy\n\n`scan` alerts by default where the vote share > **{:.4}** or the time-to-collision rule fires (the boxes touch within **{} s** at constant velocity); `scan --model-only` alerts with the model alone at the threshold above.\n\nHow it was set: {}.\n",
+                a.threshold, a.ttc_s, a.method
             );
         }
         if !self.top_features.is_empty() {

@@ -106,3 +106,38 @@ fn bad_files_are_typed_errors() {
         Err(ModelError::Forest(_))
     ));
 }
+
+#[test]
+fn the_card_states_its_alert_policy_and_which_negatives_set_the_threshold() {
+    let (m, _) = small_model();
+    let mut card = m.card().clone();
+    let md = card.to_markdown();
+    assert!(!md.contains("## Alert policy"), "{md}");
+    assert!(md.contains("calibration negatives"), "{md}");
+    card.alert_policy = Some(card::AlertPolicy {
+        ttc_s: 2.5,
+        threshold: 0.4,
+        method: "given by `train --or-ttc 2.5 --or-ttc-threshold 0.4`".into(),
+    });
+    card.threshold.negatives = Some("out-of-fold negatives".into());
+    let md = card.to_markdown();
+    assert!(md.contains("## Alert policy"), "{md}");
+    assert!(
+        md.contains("vote share > **0.4000** or the time-to-collision rule fires (the boxes touch within **2.5 s**"),
+        "{md}"
+    );
+    assert!(md.contains("out-of-fold negatives"), "{md}");
+    assert!(!md.contains("calibration negatives"), "{md}");
+    // The policy survives the model file.
+    let m2 = Mlcp::new(
+        m.spec().clone(),
+        m.forest().unwrap().clone(),
+        0.3,
+        card.clone(),
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.mlcp");
+    m2.save(&path).unwrap();
+    assert_eq!(Mlcp::load(&path).unwrap().card(), &card);
+}

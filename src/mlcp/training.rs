@@ -44,6 +44,8 @@ pub struct TrainConfig {
     pub sliding_positives: Option<super::card::SlidingPositives>,
     /// The data's recipe, when it has wide families.
     pub recipe: Option<super::recipe::Recipe>,
+    /// `train --or-ttc S [--or-ttc-threshold P]`: the default alert policy stored on the card.
+    pub alert_policy: Option<super::card::AlertPolicy>,
 }
 
 /// Splits a window set by batch, stratified by label.
@@ -113,6 +115,7 @@ pub fn train_model(
             ),
             None => String::new(),
         };
+        card.threshold.negatives = Some("out-of-fold negatives".into());
         card.threshold.method = format!(
             "cross-conformal: the ⌈(n+1)(1-α)⌉-th smallest vote share of the n negatives of the train and calibration parts{pool}, each scored by a forest fitted without its batch's fold ({k} batch-grouped folds)"
         );
@@ -247,6 +250,7 @@ pub(crate) fn calibrate_and_card(
         ablated_features: cfg.ablated.clone(),
         sliding_negatives: cfg.sliding.clone(),
         sliding_positives: cfg.sliding_positives.clone(),
+        alert_policy: cfg.alert_policy.clone(),
     };
     Ok((threshold, card))
 }
@@ -282,6 +286,7 @@ pub(crate) fn threshold_info(
         calibration_false_alert_rate: calib_fa,
         test_false_alert_rate: test_at.false_alert_rate(),
         fixed: false,
+        negatives: None,
     }
 }
 

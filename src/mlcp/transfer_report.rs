@@ -112,7 +112,7 @@ pub fn markdown(t: &Transfer) -> String {
     if let Some(union) = t.side_by_side.first().filter(|r| r.scorer.contains('|')) {
         let _ = writeln!(
             s,
-            "The MLCP scorer here is the union `{}` (`--or-ttc`): its rows and the sweep's MLCP points count an alert of either; the sweep moves the model's threshold.\n",
+            "The MLCP scorer here is the union `{}` (the card's alert policy, or `--or-ttc`): its rows and the sweep's MLCP points count an alert of either; the sweep moves the model's threshold.\n",
             union.scorer
         );
     }

@@ -194,16 +194,28 @@ fn read_summary(dir: &Path, has_traces: bool) -> Result<ScanInfo, ReportError> {
             .to_string()
     };
     let card_kind = s("/model_card/kind");
+    // A union with the TTC rule (`or_ttc`) nests the model's card under `model`.
+    let card = if card_kind == "or_ttc" {
+        "/model_card/model"
+    } else {
+        "/model_card"
+    };
     Ok(ScanInfo {
         dir: dir.display().to_string(),
         scorer: s("/scorer"),
-        model_name: if card_kind.is_empty() {
-            s("/model_card/name")
-        } else {
-            card_kind
+        model_name: match card_kind.as_str() {
+            "" => s("/model_card/name"),
+            "or_ttc" => format!(
+                "{} or TTC < {} s",
+                s("/model_card/model/name"),
+                v.pointer("/model_card/ttc_s")
+                    .and_then(|x| x.as_f64())
+                    .unwrap_or(f64::NAN)
+            ),
+            _ => card_kind,
         },
-        model_data_sha256: s("/model_card/data/sha256"),
-        model_tool_version: s("/model_card/tool_version"),
+        model_data_sha256: s(&format!("{card}/data/sha256")),
+        model_tool_version: s(&format!("{card}/tool_version")),
         model_source: s("/model_path"),
         model_sha256: s("/model_sha256"),
         threshold: v.pointer("/threshold").and_then(|x| x.as_f64()),

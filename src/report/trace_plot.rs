@@ -314,6 +314,7 @@ mod tests {
             peak_t: Some(5.0),
             collision_t: None,
             lead_time_s: None,
+            source: None,
             fault: FaultVerdict {
                 at_fault: Party::Unclear,
                 at_fault_id: None,

@@ -73,6 +73,7 @@ mod tests {
             peak_t: Some(t0),
             collision_t: tc,
             lead_time_s: tc.map(|tc| tc - t0),
+            source: None,
             fault: FaultVerdict {
                 at_fault: Party::Unclear,
                 at_fault_id: None,

@@ -1,6 +1,7 @@
 //! Events: alerts (runs of windows at or above the threshold, merged across short gaps) and
 //! collisions, and matching each collision to the alert that preceded it.
 
+use super::Source;
 use crate::fault::FaultVerdict;
 use serde::Serialize;
 
@@ -45,6 +46,9 @@ pub struct Event {
     pub collision_t: Option<f64>,
     /// `collision_t − start_t` of the alert that preceded the collision.
     pub lead_time_s: Option<f64>,
+    /// Alert: which rule raised it (`model`, `ttc` or `model+ttc`: [`Source::name`]); `None`
+    /// for collisions and contacts.
+    pub source: Option<&'static str>,
     pub fault: FaultVerdict,
 }
 
@@ -57,6 +61,8 @@ pub struct AlertRun {
     pub peak_t: f64,
     /// Number of windows at or above the threshold in the run.
     pub n_windows: usize,
+    /// The rules behind the run's windows.
+    pub source: Source,
 }
 
 /// Turns scored windows, in time order, into alert runs: a window at or above the threshold
@@ -80,9 +86,9 @@ impl AlertGrouper {
         }
     }
 
-    /// Feeds the window ending at `t_end` with `score`.
+    /// Feeds the window ending at `t_end` with `score`, raised by the rules in `source`.
     #[inline]
-    pub fn push(&mut self, t_end: f64, score: f64) {
+    pub fn push(&mut self, t_end: f64, score: f64, source: Source) {
         if score < self.threshold {
             return;
         }
@@ -90,6 +96,7 @@ impl AlertGrouper {
             Some(run) if t_end - run.end_t < self.merge_gap_s => {
                 run.end_t = t_end;
                 run.n_windows += 1;
+                run.source = run.source.or(source);
                 if score > run.peak_score {
                     run.peak_score = score;
                     run.peak_t = t_end;
@@ -105,9 +112,15 @@ impl AlertGrouper {
                     peak_score: score,
                     peak_t: t_end,
                     n_windows: 1,
+                    source,
                 });
             }
         }
+    }
+
+    /// The level at or above which a window alerts.
+    pub fn threshold(&self) -> f64 {
+        self.threshold
     }
 
     /// The finished runs.
@@ -142,7 +155,7 @@ mod tests {
     fn runs(scores: &[(f64, f64)]) -> Vec<AlertRun> {
         let mut g = AlertGrouper::new(0.5, 1.0);
         for &(t, s) in scores {
-            g.push(t, s);
+            g.push(t, s, Source::MODEL);
         }
         g.finish()
     }
@@ -168,6 +181,21 @@ mod tests {
         // Exactly 1 s apart does not merge ("separated by < 1 s").
         assert_eq!(runs(&[(1.0, 0.6), (2.0, 0.6)]).len(), 2);
         assert!(runs(&[(1.0, 0.4), (2.0, 0.49)]).is_empty());
+    }
+
+    #[test]
+    fn a_run_s_source_is_its_alerting_windows_rules() {
+        let mut g = AlertGrouper::new(0.5, 1.0);
+        g.push(1.0, 0.6, Source::MODEL);
+        g.push(1.2, 0.1, Source::TTC); // below the level: not part of the run
+        g.push(1.4, 1.0, Source::TTC);
+        g.push(5.0, 1.0, Source::TTC);
+        let r = g.finish();
+        assert_eq!(r.len(), 2);
+        assert_eq!((r[0].source, r[1].source), (Source::BOTH, Source::TTC));
+        assert_eq!(r[0].source.name(), Some("model+ttc"));
+        assert_eq!(Source::MODEL.name(), Some("model"));
+        assert_eq!(Source::NONE.name(), None);
     }
 
     #[test]

@@ -60,9 +60,9 @@ pub mod shard;
 
 pub use events::{AlertGrouper, AlertRun, Event, EventKind};
 pub use model::MlcpScorer;
-pub use or_ttc::OrTtc;
+pub use or_ttc::{OrTtc, Policy};
 pub use pair::in_proximity;
-pub use scorer::{alert_level, TtcRule, WindowScorer, WindowTiming};
+pub use scorer::{alert_level, Source, TtcRule, WindowScorer, WindowTiming};
 
 use crate::condition::{condition_frame, ConditionConfig, Conditioned};
 use crate::fault::FaultConfig;

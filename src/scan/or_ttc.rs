@@ -1,17 +1,63 @@
 //! A scorer that alerts when either of two does: a model (an MLCP) or the time-to-collision
-//! rule (`scan --or-ttc S`). On SUMO's logs the MLCP and the TTC rule alert different
-//! collisions (README, "The bundled model since stop 27"), so their union is a candidate
-//! operating point; it is not the default.
+//! rule (`scan --or-ttc S`, or a model card's alert policy). On SUMO's logs the MLCP and the
+//! TTC rule alert different collisions (README, "The bundled model's alert policy"), so the
+//! bundled model's card makes their union its default ([`Policy`]).
 //!
 //! Each window's row is the model's features followed by one column, the time to collision at
 //! the window's end. The score is the model's, raised to 1 where the TTC rule fires, so a TTC
 //! alert passes any threshold below 1 and the model's threshold still governs the rest.
 
-use super::scorer::{TtcRule, WindowScorer, WindowTiming};
+use super::scorer::{Source, TtcRule, WindowScorer, WindowTiming};
+use super::MlcpScorer;
 use crate::features::{StepCache, Traffic};
 use crate::frame::ActorTrack;
+use crate::mlcp::Mlcp;
 use crate::road::RoadFrame;
 use std::cell::RefCell;
+
+/// How a model file alerts: `scan`, `query` and `eval --experiment transfer` read it from
+/// their `--model-only` and `--or-ttc` flags.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Policy {
+    /// The card's alert policy ([`crate::mlcp::card::AlertPolicy`]) if it has one, else the
+    /// model alone at its stored threshold.
+    Stored,
+    /// The model alone at its stored threshold (`--model-only`).
+    ModelOnly,
+    /// The model at its stored threshold or the TTC rule with this horizon (`--or-ttc S`).
+    OrTtc(f64),
+}
+
+impl Policy {
+    /// The policy of the flags `--model-only` and `--or-ttc S` (which exclude each other).
+    pub fn from_flags(model_only: bool, or_ttc: Option<f64>) -> Result<Policy, String> {
+        match (model_only, or_ttc) {
+            (true, Some(_)) => Err("--model-only and --or-ttc exclude each other".into()),
+            (true, None) => Ok(Policy::ModelOnly),
+            (false, Some(s)) if !(s.is_finite() && s > 0.0) => Err(format!(
+                "--or-ttc {s}: the horizon must be a positive number of seconds"
+            )),
+            (false, Some(s)) => Ok(Policy::OrTtc(s)),
+            (false, None) => Ok(Policy::Stored),
+        }
+    }
+
+    /// The scorer this policy gives `model`, and the union's horizon and model threshold
+    /// when it is a union.
+    pub fn scorer(self, model: Mlcp) -> (Box<dyn WindowScorer>, Option<(f64, f64)>) {
+        let stored = model.card().alert_policy.clone();
+        let threshold = model.threshold();
+        let inner: Box<dyn WindowScorer> = Box::new(MlcpScorer::new(model));
+        match (self, stored) {
+            (Policy::ModelOnly, _) | (Policy::Stored, None) => (inner, None),
+            (Policy::Stored, Some(a)) => (
+                Box::new(OrTtc::new(inner, a.ttc_s).with_threshold(a.threshold)),
+                Some((a.ttc_s, a.threshold)),
+            ),
+            (Policy::OrTtc(s), _) => (Box::new(OrTtc::new(inner, s)), Some((s, threshold))),
+        }
+    }
+}
 
 thread_local! {
     /// The model's columns of a batch, copied out of the wider rows (reused across batches).
@@ -22,6 +68,8 @@ thread_local! {
 pub struct OrTtc {
     inner: Box<dyn WindowScorer>,
     ttc: TtcRule,
+    /// The model's threshold within the union, when it is not `inner`'s own.
+    threshold: Option<f64>,
 }
 
 impl OrTtc {
@@ -32,7 +80,18 @@ impl OrTtc {
             scan_step_s: inner.timing().step_s,
             ..TtcRule::default()
         };
-        OrTtc { inner, ttc }
+        OrTtc {
+            inner,
+            ttc,
+            threshold: None,
+        }
+    }
+    /// The union with the model alerting above `p` instead of at its own threshold.
+    pub fn with_threshold(self, p: f64) -> OrTtc {
+        OrTtc {
+            threshold: Some(p),
+            ..self
+        }
     }
     pub fn inner(&self) -> &dyn WindowScorer {
         self.inner.as_ref()
@@ -41,7 +100,10 @@ impl OrTtc {
 
 impl WindowScorer for OrTtc {
     fn name(&self) -> String {
-        format!("{}|{}", self.inner.name(), self.ttc.name())
+        match self.threshold {
+            Some(p) => format!("{}@{p}|{}", self.inner.name(), self.ttc.name()),
+            None => format!("{}|{}", self.inner.name(), self.ttc.name()),
+        }
     }
     /// The model's windows; the lead is the longer of the two, so that a collision within
     /// either's horizon of an alert is matched to it.
@@ -88,6 +150,18 @@ impl WindowScorer for OrTtc {
             && self.ttc.features(road, traffic, ego, other, t_end, ttc)
     }
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>) {
+        let mut sources = Vec::with_capacity(rows.len() / (self.n_features()).max(1));
+        self.score_batch_sources(rows, f64::INFINITY, out, &mut sources);
+    }
+    /// The model's scores, raised to 1 where the TTC rule fires; each window's source says
+    /// which of the two put it at or above `level`.
+    fn score_batch_sources(
+        &self,
+        rows: &[f64],
+        level: f64,
+        out: &mut Vec<f64>,
+        sources: &mut Vec<Source>,
+    ) {
         let nf = self.inner.n_features();
         SCRATCH.with(|scratch| {
             let mut model = scratch.borrow_mut();
@@ -97,14 +171,21 @@ impl WindowScorer for OrTtc {
             }
             self.inner.score_batch(&model, out);
         });
+        sources.clear();
         for (score, row) in out.iter_mut().zip(rows.chunks_exact(nf + 1)) {
+            let mut src = Source::NONE;
+            if *score >= level {
+                src = src.or(Source::MODEL);
+            }
             if row[nf] <= self.ttc.ttc_s {
                 *score = 1.0;
+                src = src.or(Source::TTC);
             }
+            sources.push(src);
         }
     }
     fn threshold(&self) -> f64 {
-        self.inner.threshold()
+        self.threshold.unwrap_or_else(|| self.inner.threshold())
     }
     fn alert_level(&self, p: f64) -> f64 {
         self.inner.alert_level(p)
@@ -167,6 +248,69 @@ mod tests {
             .filter(|e| e.kind == EventKind::Alert)
             .map(|e| (e.start_t, e.end_t))
             .collect()
+    }
+
+    /// A small forest on random data, threshold 0.3, with `policy` on its card.
+    fn model(policy: Option<crate::mlcp::card::AlertPolicy>) -> Mlcp {
+        use crate::features::FeatureSpec;
+        use crate::mlcp::{fit_forest, ForestParams, ModelCard};
+        let spec = FeatureSpec::default();
+        let nf = spec.n_features();
+        let x: Vec<f64> = (0..60 * nf)
+            .map(|i| ((i * 7919) % 101) as f64 / 101.0)
+            .collect();
+        let y: Vec<u8> = (0..60).map(|i| (x[i * nf + 3] > 0.5) as u8).collect();
+        let p = ForestParams {
+            n_trees: 5,
+            ..Default::default()
+        };
+        let forest = fit_forest(&x, &y, nf, &p).unwrap();
+        let card = ModelCard {
+            name: "t".into(),
+            params: Some(p),
+            alert_policy: policy,
+            ..Default::default()
+        };
+        Mlcp::new(spec, forest, 0.3, card).unwrap()
+    }
+
+    #[test]
+    fn the_card_s_alert_policy_is_the_default_and_model_only_sets_it_aside() {
+        let a = crate::mlcp::card::AlertPolicy {
+            ttc_s: 2.5,
+            threshold: 0.4,
+            method: "given".into(),
+        };
+        let nf = crate::features::FeatureSpec::default().n_features();
+        let (s, union) = Policy::Stored.scorer(model(Some(a.clone())));
+        assert_eq!(union, Some((2.5, 0.4)));
+        assert_eq!(s.threshold(), 0.4);
+        assert_eq!(s.n_features(), nf + 1);
+        assert_eq!(s.name(), "mlcp:t@0.4|ttc<2.5s");
+        let (s, union) = Policy::ModelOnly.scorer(model(Some(a.clone())));
+        assert_eq!(union, None);
+        assert_eq!((s.threshold(), s.n_features()), (0.3, nf));
+        let (s, union) = Policy::Stored.scorer(model(None));
+        assert_eq!(union, None);
+        assert_eq!((s.threshold(), s.n_features()), (0.3, nf));
+        // An explicit --or-ttc keeps the model's stored threshold, whatever the card's policy.
+        let (s, union) = Policy::OrTtc(1.5).scorer(model(Some(a)));
+        assert_eq!(union, Some((1.5, 0.3)));
+        assert_eq!((s.threshold(), s.n_features()), (0.3, nf + 1));
+    }
+
+    #[test]
+    fn policy_flags_refuse_bad_horizons_and_both_at_once() {
+        assert_eq!(Policy::from_flags(false, None), Ok(Policy::Stored));
+        assert_eq!(Policy::from_flags(true, None), Ok(Policy::ModelOnly));
+        assert_eq!(Policy::from_flags(false, Some(2.0)), Ok(Policy::OrTtc(2.0)));
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = Policy::from_flags(false, Some(bad)).unwrap_err();
+            assert!(e.contains("positive number of seconds"), "{e}");
+        }
+        assert!(Policy::from_flags(true, Some(2.0))
+            .unwrap_err()
+            .contains("exclude each other"));
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use super::contact::ContactFigures;
 use super::cursor::{Cursor, Slicer};
 use super::events::{preceding_alert, AlertGrouper, Event, EventKind};
-use super::{ScanSettings, WindowScorer};
+use super::{ScanSettings, Source, WindowScorer};
 use crate::fault::{attribute, attribute_span, FaultConfig};
 use crate::features::{StepCache, Traffic};
 use crate::frame::{ActorTrack, Sample};
@@ -41,6 +41,7 @@ pub struct Batch {
     rows: Vec<f64>,
     t_ends: Vec<f64>,
     scores: Vec<f64>,
+    sources: Vec<Source>,
     /// The current pair's window steps ([`WindowScorer::grid_features`]).
     steps: StepCache,
 }
@@ -51,6 +52,7 @@ impl Batch {
             rows: Vec::with_capacity(n_features * size),
             t_ends: Vec::with_capacity(size),
             scores: Vec::with_capacity(size),
+            sources: Vec::with_capacity(size),
             steps: StepCache::default(),
         }
     }
@@ -59,9 +61,10 @@ impl Batch {
         if self.t_ends.is_empty() {
             return;
         }
-        scorer.score_batch(&self.rows, &mut self.scores);
-        for (&t, &s) in self.t_ends.iter().zip(&self.scores) {
-            grouper.push(t, s);
+        let level = grouper.threshold();
+        scorer.score_batch_sources(&self.rows, level, &mut self.scores, &mut self.sources);
+        for ((&t, &s), &src) in self.t_ends.iter().zip(&self.scores).zip(&self.sources) {
+            grouper.push(t, s, src);
         }
         self.rows.clear();
         self.t_ends.clear();
@@ -185,6 +188,7 @@ pub fn scan_pair(
                 peak_t: Some(run.peak_t),
                 collision_t: contact.filter(|_| is_match),
                 lead_time_s: contact.filter(|_| is_match).map(|tc| tc - run.start_t),
+                source: run.source.name(),
                 fault,
             }
         })
@@ -202,6 +206,7 @@ pub fn scan_pair(
             peak_t: None,
             collision_t: None,
             lead_time_s: None,
+            source: None,
             fault: v,
         });
     }
@@ -216,6 +221,7 @@ pub fn scan_pair(
             peak_t: None,
             collision_t: Some(tc),
             lead_time_s: matched.map(|i| tc - runs[i].start_t),
+            source: None,
             fault,
         });
     }

@@ -117,6 +117,12 @@ pub fn events_frame_detailed(
         Column::new("end_t".into(), f(|e| e.end_t)),
         Column::new("peak_score".into(), o(|e| e.peak_score)),
         Column::new("peak_t".into(), o(|e| e.peak_t)),
+        Column::new(
+            "source".into(),
+            rows.iter()
+                .map(|r| r.event.source)
+                .collect::<Vec<Option<&str>>>(),
+        ),
         Column::new("collision_t".into(), o(|e| e.collision_t)),
         Column::new("lead_time_s".into(), o(|e| e.lead_time_s)),
         Column::new("at_fault".into(), s(|e| e.fault.at_fault.as_str())),
@@ -281,8 +287,18 @@ pub fn render_table(events: &[LogEvent], logs: &[LogRow], max_rows: usize) -> St
     let mut out = String::new();
     if !order.is_empty() {
         out.push_str(&format!(
-            "{:<28} {:>6} {:>6} {:<9} {:>8} {:>8} {:>5} {:>6} {:<7} {:<16}\n",
-            "log", "ego", "other", "kind", "start_s", "end_s", "peak", "lead_s", "fault", "rule"
+            "{:<28} {:>6} {:>6} {:<9} {:>8} {:>8} {:>6} {:<9} {:>6} {:<7} {:<16}\n",
+            "log",
+            "ego",
+            "other",
+            "kind",
+            "start_s",
+            "end_s",
+            "peak",
+            "source",
+            "lead_s",
+            "fault",
+            "rule"
         ));
     }
     for e in order.iter().take(max_rows) {
@@ -298,14 +314,17 @@ pub fn render_table(events: &[LogEvent], logs: &[LogRow], max_rows: usize) -> St
             None => ev.fault.at_fault.as_str().to_string(),
         };
         out.push_str(&format!(
-            "{:<28} {:>6} {:>6} {:<9} {:>8.2} {:>8.2} {:>5} {:>6} {:<7} {:<16}\n",
+            "{:<28} {:>6} {:>6} {:<9} {:>8.2} {:>8.2} {:>6} {:<9} {:>6} {:<7} {:<16}\n",
             name,
             ev.ego_id,
             ev.other_id,
             ev.kind.as_str(),
             ev.start_t,
             ev.end_t,
-            opt(ev.peak_score, 2),
+            // Three decimals: the bundled forest's vote shares are multiples of 0.005 (100 trees; a
+            // tied leaf votes ½).
+            opt(ev.peak_score, 3),
+            ev.source.unwrap_or("-"),
             opt(ev.lead_time_s, 2),
             fault,
             ev.fault.rule.as_str()
@@ -356,6 +375,7 @@ mod tests {
                 peak_t: None,
                 collision_t: Some(12.07),
                 lead_time_s: lead,
+                source: (kind == EventKind::Alert).then_some("model+ttc"),
                 fault: FaultVerdict {
                     at_fault: Party::Other,
                     at_fault_id: Some(1),
@@ -408,7 +428,10 @@ mod tests {
             "{t}"
         );
         assert!(
-            lines[2].contains("alert") && lines[2].contains("0.93") && lines[2].contains("1.67")
+            lines[2].contains("alert")
+                && lines[2].contains("0.930")
+                && lines[2].contains("model+ttc")
+                && lines[2].contains("1.67")
         );
         assert_eq!(
             lines[3],
@@ -435,6 +458,7 @@ mod tests {
             "start_t",
             "end_t",
             "peak_score",
+            "source",
             "collision_t",
             "lead_time_s",
             "at_fault",
@@ -448,6 +472,7 @@ mod tests {
             assert!(names.iter().any(|n| n == c), "{c}");
         }
         assert_eq!(df.column("peak_score").unwrap().null_count(), 1);
+        assert_eq!(df.column("source").unwrap().null_count(), 1);
         assert_eq!(df.column("lead_time_s").unwrap().null_count(), 1);
         let logs = logs_frame(&[log_row("ok", 2, 0)]).unwrap();
         assert_eq!(logs.width(), 12);

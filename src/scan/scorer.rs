@@ -73,6 +73,57 @@ pub trait WindowScorer: Send + Sync {
     fn alert_level(&self, p: f64) -> f64 {
         p
     }
+    /// Which rule an alert of this scorer comes from ([`Source`]): the model's by default.
+    fn source(&self) -> Source {
+        Source::MODEL
+    }
+    /// [`WindowScorer::score_batch`], and in `sources` (cleared first) which rules put each
+    /// window at or above `level` (the scan's alert level): [`WindowScorer::source`] for the
+    /// windows that alert, [`Source::NONE`] for the rest. A union ([`super::OrTtc`]) says which
+    /// of its two rules fired.
+    fn score_batch_sources(
+        &self,
+        rows: &[f64],
+        level: f64,
+        out: &mut Vec<f64>,
+        sources: &mut Vec<Source>,
+    ) {
+        self.score_batch(rows, out);
+        let own = self.source();
+        sources.clear();
+        sources.extend(
+            out.iter()
+                .map(|&s| if s >= level { own } else { Source::NONE }),
+        );
+    }
+}
+
+/// The rules behind an alert: the model, the time-to-collision rule, or both (a bit set; an
+/// alert's is the union of its windows').
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Source(u8);
+
+impl Source {
+    pub const NONE: Source = Source(0);
+    pub const MODEL: Source = Source(1);
+    pub const TTC: Source = Source(2);
+    pub const BOTH: Source = Source(3);
+
+    /// Both sets' rules.
+    #[inline]
+    pub fn or(self, other: Source) -> Source {
+        Source(self.0 | other.0)
+    }
+
+    /// The name in `events.*` (`source`): `model`, `ttc` or `model+ttc`; `None` for no rule.
+    pub fn name(self) -> Option<&'static str> {
+        match self.0 {
+            1 => Some("model"),
+            2 => Some("ttc"),
+            3 => Some("model+ttc"),
+            _ => None,
+        }
+    }
 }
 
 /// The alert level of a scan: `settings.threshold` (an override) or the scorer's own threshold,
@@ -105,6 +156,27 @@ impl Default for TtcRule {
     }
 }
 
+/// Whether the boxes' circumscribed circles, moving at constant velocity, come within touching
+/// distance at some time in [0, horizon]: when they do not, neither can the boxes (each box
+/// lies inside its circle), so the TTC rule's box checks are skipped.
+#[inline]
+fn circles_meet(ego: &Sample, other: &Sample, horizon: f64) -> bool {
+    let (px, py) = (other.x - ego.x, other.y - ego.y);
+    let (vx, vy) = (other.vx - ego.vx, other.vy - ego.vy);
+    // A micrometre of margin for rounding in the boxes' corners.
+    let reach = 0.5 * (ego.length.hypot(ego.width) + other.length.hypot(other.width)) + 1e-6;
+    let vv = vx * vx + vy * vy;
+    // The time of closest approach, clamped to the horizon.
+    let t = if vv > 0.0 {
+        (-(px * vx + py * vy) / vv).clamp(0.0, horizon)
+    } else {
+        0.0
+    };
+    let (dx, dy) = (px + vx * t, py + vy * t);
+    // NaN states (no box) compare false here and keep the box checks, which handle them.
+    !(dx * dx + dy * dy > reach * reach)
+}
+
 fn obb_at(s: &Sample, dt: f64) -> Obb {
     Obb::new(s.x + s.vx * dt, s.y + s.vy * dt, s.yaw, s.length, s.width)
 }
@@ -113,6 +185,9 @@ impl TtcRule {
     /// Time until the constant-velocity boxes first overlap, within the horizon.
     pub fn ttc(&self, ego: &Sample, other: &Sample) -> f64 {
         let n = (self.ttc_s / self.step_s).ceil() as usize;
+        if !circles_meet(ego, other, n as f64 * self.step_s) {
+            return f64::INFINITY;
+        }
         (0..=n)
             .map(|k| k as f64 * self.step_s)
             .find(|&dt| obb_at(ego, dt).overlaps(&obb_at(other, dt)))
@@ -160,5 +235,71 @@ impl WindowScorer for TtcRule {
     }
     fn threshold(&self) -> f64 {
         0.5
+    }
+    fn source(&self) -> Source {
+        Source::TTC
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The TTC rule's box checks at every step, without the circle prefilter.
+    fn ttc_by_boxes(rule: &TtcRule, ego: &Sample, other: &Sample) -> f64 {
+        let n = (rule.ttc_s / rule.step_s).ceil() as usize;
+        (0..=n)
+            .map(|k| k as f64 * rule.step_s)
+            .find(|&dt| obb_at(ego, dt).overlaps(&obb_at(other, dt)))
+            .unwrap_or(f64::INFINITY)
+    }
+
+    fn sample(x: f64, y: f64, yaw: f64, vx: f64, vy: f64, length: f64, width: f64) -> Sample {
+        Sample {
+            t: 0.0,
+            actor_id: 0,
+            role: crate::frame::Role::Other,
+            x,
+            y,
+            yaw,
+            vx,
+            vy,
+            ax: 0.0,
+            ay: 0.0,
+            length,
+            width,
+        }
+    }
+
+    proptest! {
+        /// The circle prefilter never changes the time to collision.
+        #[test]
+        fn the_circle_prefilter_keeps_every_time_to_collision(
+            x in -60.0..60.0f64, y in -8.0..8.0f64, yaw in -0.5..0.5f64,
+            vx in -15.0..15.0f64, vy in -3.0..3.0f64,
+            l in 3.5..18.0f64, w in 1.5..2.6f64, ttc_s in 0.5..6.0f64,
+        ) {
+            let rule = TtcRule { ttc_s, ..TtcRule::default() };
+            let ego = sample(0.0, 0.0, 0.0, 25.0, 0.0, 4.6, 1.9);
+            let other = sample(x, y, yaw, 25.0 + vx, vy, l, w);
+            prop_assert_eq!(rule.ttc(&ego, &other), ttc_by_boxes(&rule, &ego, &other));
+        }
+    }
+
+    #[test]
+    fn a_car_closing_head_on_and_one_far_beside_are_timed_as_before() {
+        let rule = TtcRule::default();
+        let ego = sample(0.0, 0.0, 0.0, 25.0, 0.0, 4.6, 1.9);
+        let ahead = sample(30.0, 0.0, 0.0, 15.0, 0.0, 4.6, 1.9);
+        // 25.4 m of bumper gap closing at 10 m/s: at the horizon's edge, as the box checks say.
+        let t = rule.ttc(&ego, &ahead);
+        assert_eq!(t, ttc_by_boxes(&rule, &ego, &ahead));
+        // 15.4 m: the first overlapping check is at 1.55 s.
+        let near = sample(20.0, 0.0, 0.0, 15.0, 0.0, 4.6, 1.9);
+        let t = rule.ttc(&ego, &near);
+        assert!((1.5..1.6).contains(&t), "{t}");
+        let beside = sample(0.0, 7.0, 0.0, 25.0, 0.0, 4.6, 1.9);
+        assert_eq!(rule.ttc(&ego, &beside), f64::INFINITY);
     }
 }

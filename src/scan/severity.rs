@@ -208,6 +208,7 @@ mod tests {
             peak_t: None,
             collision_t: Some(tc),
             lead_time_s: None,
+            source: None,
             fault: FaultVerdict {
                 at_fault: Party::Unclear,
                 at_fault_id: None,

@@ -18,6 +18,7 @@ fn event(kind: EventKind, other: u64, t: f64, lead: Option<f64>, fault: Party) -
         peak_t: (kind == EventKind::Alert).then_some(t + 0.2),
         collision_t: lead.map(|l| t + l),
         lead_time_s: lead,
+        source: None,
         fault: FaultVerdict {
             at_fault: fault,
             at_fault_id: (fault == Party::Other).then_some(other),

@@ -65,8 +65,14 @@ fn binary_alone_scans_with_the_built_in_model() {
             .unwrap();
     assert_eq!(summary["model_path"], "embedded:default.mlcp");
     assert_eq!(summary["model_sha256"], model_file_sha().as_str());
+    // The bundled card's alert policy: the union nests the model's card.
     let card = card_file();
-    assert_eq!(summary["model_card"], card);
+    assert_eq!(summary["model_card"]["kind"], "or_ttc");
+    assert_eq!(summary["model_card"]["model"], card);
+    assert_eq!(
+        summary["model_card"]["ttc_s"],
+        card["alert_policy"]["ttc_s"]
+    );
     let events = std::fs::read_to_string(lone.w.path("out/events.csv")).unwrap();
     assert!(events.contains(",collision,"), "{events}");
     assert!(events.contains(",alert,"), "{events}");
@@ -83,6 +89,11 @@ fn binary_alone_scans_with_the_built_in_model() {
     assert_eq!(
         report["scans"][0]["model_sha256"],
         model_file_sha().as_str()
+    );
+    assert_eq!(report["scans"][0]["model_name"], "default or TTC < 2.5 s");
+    assert_eq!(
+        report["scans"][0]["model_data_sha256"],
+        card["data"]["sha256"]
     );
     let md = std::fs::read_to_string(lone.w.path("risk/report.md")).unwrap();
     assert!(md.contains("embedded:default.mlcp"), "{md}");

@@ -125,6 +125,12 @@ fn a_threshold_override_alerts_like_the_stored_threshold() {
             .map(|e| e["peak_score"].parse().unwrap())
             .collect()
     };
+    // The model alone: the union of the card's alert policy has a threshold of its own.
+    let scan = |out: &str, extra: &[&str]| {
+        let mut args = vec!["--model-only"];
+        args.extend_from_slice(extra);
+        scan_events(&w, &highd, out, &args)
+    };
     let stored = scan("a", &[]);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(w.path("a/summary.json")).unwrap()).unwrap();
@@ -177,7 +183,7 @@ fn or_ttc_alerts_the_union_of_the_model_and_the_ttc_rule() {
             .collect::<Vec<_>>()
     };
     let union = scan("u", &["--or-ttc", "2.5"]);
-    let model = scan("m", &[]);
+    let model = scan("m", &["--model-only"]);
     let ttc = scan("t", &["--ttc", "2.5"]);
     assert!(!union.is_empty());
     let overlaps = |a: &(String, String, String, f64, f64),
@@ -208,6 +214,74 @@ fn or_ttc_alerts_the_union_of_the_model_and_the_ttc_rule() {
     assert!(stderr(&bad).contains("--or-ttc -1"), "{}", stderr(&bad));
     let both = w.run(&["scan", csv.to_str().unwrap(), "--or-ttc", "2", "--ttc", "2"]);
     assert_eq!(both.status.code(), Some(2), "{}", stderr(&both));
+}
+
+/// Without flags, `scan` alerts with the bundled card's alert policy: the same events as the
+/// union written out (`--or-ttc S --threshold P` with the card's S and P), which are not the
+/// model alone's. `--model-only` goes with neither `--or-ttc` nor `--ttc`.
+#[test]
+fn the_default_scan_alerts_with_the_card_s_alert_policy() {
+    let csv = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs/csv");
+    let w = Workdir::new();
+    let default = scan_events(&w, &csv, "d", &[]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(w.path("d/summary.json")).unwrap()).unwrap();
+    let card = &summary["model_card"];
+    assert_eq!(card["kind"], "or_ttc", "{summary}");
+    let policy = &card["model"]["alert_policy"];
+    let (ttc_s, p) = (
+        policy["ttc_s"].as_f64().unwrap(),
+        policy["threshold"].as_f64().unwrap(),
+    );
+    assert_eq!(
+        (card["ttc_s"].as_f64(), card["threshold"].as_f64()),
+        (Some(ttc_s), Some(p))
+    );
+    assert_eq!(summary["threshold"].as_f64(), Some(p));
+    let stored = card["model"]["threshold"]["value"].as_f64().unwrap();
+    assert_ne!(p, stored, "the policy's model threshold is its own");
+    let written_out = scan_events(
+        &w,
+        &csv,
+        "u",
+        &[
+            "--or-ttc",
+            &ttc_s.to_string(),
+            "--threshold",
+            &p.to_string(),
+        ],
+    );
+    assert_eq!(default, written_out);
+    let model_only = scan_events(&w, &csv, "m", &["--model-only"]);
+    assert_ne!(alerts_of(&default), alerts_of(&model_only));
+    // Each alert says which rule raised it; the model alone's are all the model's.
+    let sources = |events: &str| -> Vec<String> {
+        alerts_of(events)
+            .iter()
+            .map(|e| e["source"].clone())
+            .collect()
+    };
+    let union_sources = sources(&default);
+    assert!(
+        union_sources
+            .iter()
+            .all(|s| ["model", "ttc", "model+ttc"].contains(&s.as_str())),
+        "{union_sources:?}"
+    );
+    assert!(
+        union_sources.iter().any(|s| s.contains("ttc")),
+        "{union_sources:?}"
+    );
+    assert!(
+        sources(&model_only).iter().all(|s| s == "model"),
+        "{model_only}"
+    );
+    for bad in [["--or-ttc", "2"], ["--ttc", "2"]] {
+        let mut args = vec!["scan", csv.to_str().unwrap(), "--model-only"];
+        args.extend_from_slice(&bad);
+        let o = w.run(&args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    }
 }
 
 /// The sample logs' events with the TTC rule (no model, so retraining cannot move them), every
