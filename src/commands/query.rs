@@ -56,15 +56,17 @@ pub struct QueryArgs {
     pub model: Option<PathBuf>,
     /// Alert threshold on the model's score in [0, 1]: alert when the score is strictly above it,
     /// as with the model's stored threshold (default: the stored one, or the one the card's
-    /// alert policy gives the model within the union).
+    /// alert policy gives the model within the union). With a union it moves the model's
+    /// threshold inside it (below 1); for the model alone at P add --model-only.
     #[arg(long, value_name = "P")]
     pub threshold: Option<f64>,
-    /// Alert with the model alone at its stored threshold, ignoring its card's alert policy
+    /// Alert with the model alone at its stored threshold (or --threshold), ignoring its card's
+    /// alert policy
     /// (the bundled model's is the model or the time-to-collision rule, as in `scan`).
     #[arg(long, conflicts_with = "or_ttc")]
     pub model_only: bool,
-    /// Alert where the model (at its stored threshold) or the time-to-collision rule with this
-    /// horizon does (`scan --or-ttc`).
+    /// Alert where the model (at its stored threshold, or --threshold) or the time-to-collision
+    /// rule with this horizon does (`scan --or-ttc`).
     #[arg(long, value_name = "SECONDS")]
     pub or_ttc: Option<f64>,
     /// Print the answer as JSON on stdout.
@@ -135,7 +137,10 @@ pub fn run(ctx: &Ctx, args: &QueryArgs) -> anyhow::Result<Outcome> {
         );
     }
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
-    let (scorer, _) = policy.scorer(load_model(args.model.as_ref())?);
+    let (scorer, union) = policy.scorer(load_model(args.model.as_ref())?);
+    if union.is_some() {
+        Policy::check_union_threshold(args.threshold).map_err(anyhow::Error::msg)?;
+    }
     let opts = ReadOptions {
         ego_id: args.ego,
         ..ReadOptions::default()

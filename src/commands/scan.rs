@@ -53,14 +53,14 @@ pub struct ScanArgs {
     /// seconds at constant velocity) instead of an MLCP: the baseline.
     #[arg(long, value_name = "SECONDS", conflicts_with = "model")]
     pub ttc: Option<f64>,
-    /// Alert when the model (at its stored threshold) does or the time-to-collision rule with
-    /// this horizon does (the union of the two; the score is the model's, or 1 where the TTC
+    /// Alert when the model (at its stored threshold, or --threshold) does or the
+    /// time-to-collision rule with this horizon does (the union of the two; the score is the model's, or 1 where the TTC
     /// rule fires). Without it, the model's card decides: the bundled model's alert policy is
     /// such a union (`mlcp-audit model show`).
     #[arg(long, value_name = "SECONDS", conflicts_with = "ttc")]
     pub or_ttc: Option<f64>,
-    /// Alert with the model alone at its stored threshold, ignoring its card's alert policy
-    /// (the bundled model's is the model or the TTC rule).
+    /// Alert with the model alone at its stored threshold (or --threshold), ignoring its card's
+    /// alert policy (the bundled model's is the model or the TTC rule).
     #[arg(long, conflicts_with_all = ["ttc", "or_ttc"])]
     pub model_only: bool,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).
@@ -77,7 +77,8 @@ pub struct ScanArgs {
     pub ego: Option<u64>,
     /// Alert threshold on the model's score in [0, 1]: alert when the score is strictly above it,
     /// as with the model's stored threshold (default: the stored one, or the one the card's
-    /// alert policy gives the model within the union).
+    /// alert policy gives the model within the union). With a union it moves the model's
+    /// threshold inside it (below 1); for the model alone at P add --model-only.
     #[arg(long)]
     pub threshold: Option<f64>,
     /// Worker threads (default: all cores).
@@ -155,7 +156,11 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
         });
     }
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
-    model_scorer(args.model.as_deref(), policy)
+    let choice = model_scorer(args.model.as_deref(), policy)?;
+    if choice.card["kind"] == "or_ttc" {
+        Policy::check_union_threshold(args.threshold).map_err(anyhow::Error::msg)?;
+    }
+    Ok(choice)
 }
 
 fn model_scorer(path: Option<&Path>, policy: Policy) -> anyhow::Result<ScorerChoice> {

@@ -110,10 +110,10 @@ pub struct TrainArgs {
     /// false-alert rates observed at P; --alert-fpr then bounds nothing.
     #[arg(long, value_name = "P")]
     pub threshold: Option<f64>,
-    /// Store a default alert policy on the card: `scan` then alerts where the model does or
-    /// the time-to-collision rule with this horizon does (`scan --or-ttc`), unless it is given
-    /// `--model-only`. For a policy chosen outside training (e.g. on validation logs); needs
-    /// --or-ttc-threshold.
+    /// Store a default alert policy on the card: `scan`, `query` and `eval --experiment
+    /// transfer` then alert where the model's score is above --or-ttc-threshold or the
+    /// time-to-collision rule with this horizon fires, unless given `--model-only`. For a policy
+    /// chosen outside training (e.g. on validation logs); needs --or-ttc-threshold.
     #[arg(long, value_name = "SECONDS", requires = "or_ttc_threshold")]
     pub or_ttc: Option<f64>,
     /// With --or-ttc: the model's threshold within the union (alert when its score is strictly

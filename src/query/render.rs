@@ -54,7 +54,7 @@ fn headline(r: &QueryReport, out: &mut String) {
     let _ = writeln!(out, "{}", moment_line(r));
     let _ = writeln!(
         out,
-        "window:    {:.2}–{:.2} s every {:.2} s; scorer {} (alert at score ≥ {:.2}, predicts contact ~{:.1} s ahead)",
+        "window:    {:.2}–{:.2} s every {:.2} s; scorer {} (alert when the score is above {:.2}, predicts contact ~{:.1} s ahead)",
         r.window.start_t, r.window.end_t, r.window.step_s, r.scorer, r.threshold, r.lead_s
     );
     match &r.collision {
@@ -77,14 +77,15 @@ fn headline(r: &QueryReport, out: &mut String) {
                 .unwrap_or_default();
             let _ = writeln!(
                 out,
-                "alert:     fired at {:.2} s for actor {}{lead}; peak score {:.2} at {:.2} s, alerting until {:.2} s",
-                a.start_t, a.other_id, a.peak_score, a.peak_t, a.end_t
+                "alert:     fired at {:.2} s for actor {}{lead}; peak score {:.3} at {:.2} s, alerting until {:.2} s{}",
+                a.start_t, a.other_id, a.peak_score, a.peak_t, a.end_t,
+                a.source.map(|s| format!("; raised by: {s}")).unwrap_or_default()
             );
         }
         None => {
             let _ = writeln!(
                 out,
-                "alert:     none (no window scored at or above the threshold)"
+                "alert:     none (no window scored above the threshold)"
             );
         }
     }

@@ -167,6 +167,8 @@ pub struct AlertInfo {
     pub peak_t: f64,
     /// Collision time − alert start, when the alert preceded the collision.
     pub lead_time_s: Option<f64>,
+    /// Which rule raised it (`model`, `ttc`, `model+ttc`), as in `events.*`.
+    pub source: Option<&'static str>,
 }
 
 /// The fault decision and where it comes from.

@@ -219,6 +219,7 @@ pub fn query(
             peak_score: e.peak_score.unwrap_or(0.0),
             peak_t: e.peak_t.unwrap_or(e.start_t),
             lead_time_s: e.lead_time_s,
+            source: e.source,
         }),
         actors: order_actors(actors, focus),
         events: window_events,

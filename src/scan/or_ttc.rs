@@ -42,6 +42,19 @@ impl Policy {
         }
     }
 
+    /// Refuses a threshold override `p` of 1 or more for a union: its TTC alerts score 1, so
+    /// such a threshold would silence the TTC rule without a word.
+    pub fn check_union_threshold(p: Option<f64>) -> Result<(), String> {
+        match p {
+            Some(p) if p >= 1.0 => Err(format!(
+                "--threshold {p}: with the time-to-collision rule in the union (the card's alert \
+                 policy or --or-ttc) the rule's alerts score 1, so a threshold of 1 or more would \
+                 silence it; use --model-only or --ttc S for one rule alone"
+            )),
+            _ => Ok(()),
+        }
+    }
+
     /// The scorer this policy gives `model`, and the union's horizon and model threshold
     /// when it is a union.
     pub fn scorer(self, model: Mlcp) -> (Box<dyn WindowScorer>, Option<(f64, f64)>) {
@@ -311,6 +324,11 @@ mod tests {
         assert!(Policy::from_flags(true, Some(2.0))
             .unwrap_err()
             .contains("exclude each other"));
+        assert!(Policy::check_union_threshold(Some(0.99)).is_ok());
+        assert!(Policy::check_union_threshold(None).is_ok());
+        assert!(Policy::check_union_threshold(Some(1.0))
+            .unwrap_err()
+            .contains("silence it"));
     }
 
     #[test]

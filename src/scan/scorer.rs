@@ -174,7 +174,7 @@ fn circles_meet(ego: &Sample, other: &Sample, horizon: f64) -> bool {
     };
     let (dx, dy) = (px + vx * t, py + vy * t);
     // NaN states (no box) compare false here and keep the box checks, which handle them.
-    !(dx * dx + dy * dy > reach * reach)
+    (dx * dx + dy * dy).partial_cmp(&(reach * reach)) != Some(std::cmp::Ordering::Greater)
 }
 
 fn obb_at(s: &Sample, dt: f64) -> Obb {

@@ -111,7 +111,25 @@ fn binary_alone_queries_with_the_built_in_model() {
         "--json",
     ]);
     assert_eq!(o.status.code(), Some(3), "{}{}", stdout(&o), stderr(&o));
-    assert!(stdout(&o).contains("\"alert\""), "{}", stdout(&o));
+    let report: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    // The card's alert policy, as in `scan`: the alert says which rule raised it.
+    let source = report["alert"]["source"].as_str().unwrap_or_default();
+    assert!(
+        ["model", "ttc", "model+ttc"].contains(&source),
+        "{}",
+        stdout(&o)
+    );
+    assert!(report["scorer"].as_str().unwrap().contains("|ttc<2.5s"));
+    let o = lone.run(&[
+        "query",
+        "logs/cut.csv",
+        "--collision",
+        "1",
+        "--threshold",
+        "1",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("silence it"), "{}", stderr(&o));
 }
 
 #[test]

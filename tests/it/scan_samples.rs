@@ -118,7 +118,6 @@ fn alerts_of(events: &str) -> Vec<HashMap<String, String>> {
 fn a_threshold_override_alerts_like_the_stored_threshold() {
     let highd = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs/highd");
     let w = Workdir::new();
-    let scan = |out: &str, extra: &[&str]| scan_events(&w, &highd, out, extra);
     let peaks_of = |events: &str| -> Vec<f64> {
         alerts_of(events)
             .iter()
@@ -276,6 +275,10 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
         sources(&model_only).iter().all(|s| s == "model"),
         "{model_only}"
     );
+    // A threshold of 1 would silence the union's TTC alerts (they score 1): refused.
+    let o = w.run(&["scan", csv.to_str().unwrap(), "--threshold", "1"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("silence it"), "{}", stderr(&o));
     for bad in [["--or-ttc", "2"], ["--ttc", "2"]] {
         let mut args = vec!["scan", csv.to_str().unwrap(), "--model-only"];
         args.extend_from_slice(&bad);
