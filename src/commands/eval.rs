@@ -69,6 +69,10 @@ pub struct EvalArgs {
     /// policy (`scan --model-only`).
     #[arg(long, conflicts_with = "or_ttc")]
     pub model_only: bool,
+    /// `transfer`: the TTC rule (beside the model, in its sweep, and in a union) extrapolates
+    /// lateral motion for at most this many seconds (`scan --ttc-lateral`).
+    #[arg(long, value_name = "SECONDS")]
+    pub ttc_lateral: Option<f64>,
     /// Which experiment to run.
     #[arg(long, value_enum, default_value = "all")]
     pub experiment: Experiment,
@@ -267,13 +271,18 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         .with_context(|| format!("loading the model: {source}"))?;
     let (model, sha256) = (loaded.model, loaded.sha256);
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
-    let (scorer, _) = policy.scorer(model);
+    let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
+    let (scorer, _) = policy.scorer(model, lateral);
+    let sweep = Sweep {
+        ttc_lateral_s: lateral,
+        ..Sweep::default()
+    };
     let mut threshold = scorer.threshold();
     let scorer = scorer.as_ref();
     let fault = crate::fault::FaultConfig::default();
     if args.threshold_from_validation {
         let val = corpus::load(&args.corpus, Part::Validation, args.corpus_format)?;
-        threshold = transfer::choose_threshold(&val, scorer, &Sweep::default(), &fault)?;
+        threshold = transfer::choose_threshold(&val, scorer, &sweep, &fault)?;
         ctx.note(format!(
             "threshold {threshold:.2} chosen on the {} validation logs",
             val.len()
@@ -300,7 +309,7 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         format: &format,
         model: &name,
     };
-    let t = transfer::run(&logs, scorer, threshold, &Sweep::default(), &labels, &fault)?;
+    let t = transfer::run(&logs, scorer, threshold, &sweep, &labels, &fault)?;
     let md = transfer_report::markdown(&t);
     write(&args.out, "transfer.md", &md)?;
     write(

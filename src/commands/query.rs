@@ -69,6 +69,10 @@ pub struct QueryArgs {
     /// rule with this horizon does (`scan --or-ttc`).
     #[arg(long, value_name = "SECONDS")]
     pub or_ttc: Option<f64>,
+    /// The union's time-to-collision rule extrapolates lateral motion for at most this many
+    /// seconds (`scan --ttc-lateral`).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "model_only")]
+    pub ttc_lateral: Option<f64>,
     /// Print the answer as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -137,7 +141,8 @@ pub fn run(ctx: &Ctx, args: &QueryArgs) -> anyhow::Result<Outcome> {
         );
     }
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
-    let (scorer, union) = policy.scorer(load_model(args.model.as_ref())?);
+    let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
+    let (scorer, union) = policy.scorer(load_model(args.model.as_ref())?, lateral);
     if union.is_some() {
         Policy::check_union_threshold(args.threshold).map_err(anyhow::Error::msg)?;
     }

@@ -63,6 +63,12 @@ pub struct ScanArgs {
     /// alert policy (the bundled model's is the model or the TTC rule).
     #[arg(long, conflicts_with_all = ["ttc", "or_ttc"])]
     pub model_only: bool,
+    /// The time-to-collision rule (with --ttc, --or-ttc, or in the card's alert policy)
+    /// extrapolates the other's motion across the ego's heading for at most this many seconds
+    /// of its horizon, not the whole horizon (a car drifting sideways within its lane then
+    /// raises no alert). Not with --model-only.
+    #[arg(long, value_name = "SECONDS", conflicts_with = "model_only")]
+    pub ttc_lateral: Option<f64>,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).
     #[arg(long, value_name = "LOCATION", default_value = "reports/scan")]
     pub out: String,
@@ -117,6 +123,7 @@ impl ScanArgs {
             ttc: None,
             or_ttc: None,
             model_only: false,
+            ttc_lateral: None,
             out,
             shard: None,
             ego: None,
@@ -141,29 +148,37 @@ pub(super) struct ScorerChoice {
 }
 
 pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
+    let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
     if let Some(ttc_s) = args.ttc {
         if !(ttc_s.is_finite() && ttc_s > 0.0) {
             anyhow::bail!("--ttc {ttc_s}: the horizon must be a positive number of seconds");
         }
         let rule = TtcRule {
             ttc_s,
+            lateral_s: lateral,
             ..TtcRule::default()
         };
         return Ok(ScorerChoice {
             scorer: Box::new(rule),
             model: None,
-            card: serde_json::json!({ "kind": "ttc_rule", "ttc_s": ttc_s }),
+            card: serde_json::json!({
+                "kind": "ttc_rule", "ttc_s": ttc_s, "ttc_lateral_s": lateral
+            }),
         });
     }
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
-    let choice = model_scorer(args.model.as_deref(), policy)?;
+    let choice = model_scorer(args.model.as_deref(), policy, lateral)?;
     if choice.card["kind"] == "or_ttc" {
         Policy::check_union_threshold(args.threshold).map_err(anyhow::Error::msg)?;
     }
     Ok(choice)
 }
 
-fn model_scorer(path: Option<&Path>, policy: Policy) -> anyhow::Result<ScorerChoice> {
+fn model_scorer(
+    path: Option<&Path>,
+    policy: Policy,
+    ttc_lateral: Option<f64>,
+) -> anyhow::Result<ScorerChoice> {
     let source = ModelSource::resolve(path);
     if let ModelSource::File(p) = &source {
         if !p.exists() {
@@ -180,10 +195,11 @@ fn model_scorer(path: Option<&Path>, policy: Policy) -> anyhow::Result<ScorerCho
         .load()
         .with_context(|| format!("loading the model: {source}"))?;
     let mut card = serde_json::to_value(loaded.model.card())?;
-    let (scorer, union) = policy.scorer(loaded.model);
+    let (scorer, union) = policy.scorer(loaded.model, ttc_lateral);
     if let Some((ttc_s, threshold)) = union {
         card = serde_json::json!({
-            "kind": "or_ttc", "ttc_s": ttc_s, "threshold": threshold, "model": card
+            "kind": "or_ttc", "ttc_s": ttc_s, "threshold": threshold,
+            "ttc_lateral_s": ttc_lateral, "model": card
         });
     }
     Ok(ScorerChoice {

@@ -104,7 +104,7 @@ fn ids(
         (None, Some(t), _) => format!("ttc:{t}"),
         (None, None, _) => "unknown".into(),
     };
-    let key = serde_json::json!({
+    let mut key = serde_json::json!({
         "settings": scan,
         "fault": fault,
         "threshold": args.threshold,
@@ -112,6 +112,10 @@ fn ids(
         "ego_topic": args.ego_topic,
         "objects_topic": args.objects_topic,
     });
+    // Only when given, so that manifests written before the flag keep their settings id.
+    if let Some(l) = args.ttc_lateral {
+        key["ttc_lateral"] = serde_json::json!(l);
+    }
     let settings = format!(
         "xxh3:{:016x}",
         xxhash_rust::xxh3::xxh3_64(key.to_string().as_bytes())

@@ -241,6 +241,8 @@ pub struct Sweep {
     pub ttc_horizons_s: Vec<f64>,
     /// The TTC rule's horizon for the side-by-side table (`scan --ttc`'s usual 2.5 s).
     pub ttc_default_s: f64,
+    /// The TTC rule's lateral extrapolation limit ([`TtcRule::lateral_s`]; `--ttc-lateral`).
+    pub ttc_lateral_s: Option<f64>,
 }
 
 impl Default for Sweep {
@@ -249,6 +251,7 @@ impl Default for Sweep {
             mlcp_thresholds: (1..=19).map(|k| f64::from(k) / 20.0).collect(),
             ttc_horizons_s: (2..=24).map(|k| f64::from(k) / 4.0).collect(),
             ttc_default_s: 2.5,
+            ttc_lateral_s: None,
         }
     }
 }
@@ -282,6 +285,7 @@ pub fn choose_threshold(
     };
     let ttc = TtcRule {
         ttc_s: sweep.ttc_default_s,
+        lateral_s: sweep.ttc_lateral_s,
         ..TtcRule::default()
     };
     let rate = score(logs, &truths, &ttc, sweep.ttc_default_s, &base, fault)?
@@ -338,6 +342,7 @@ pub fn run(
     };
     let ttc = |h: f64| TtcRule {
         ttc_s: h,
+        lateral_s: sweep.ttc_lateral_s,
         ..TtcRule::default()
     };
     let m = score(
@@ -429,6 +434,7 @@ mod tests {
             mlcp_thresholds: vec![0.5],
             ttc_horizons_s: vec![2.5],
             ttc_default_s: 2.5,
+            ttc_lateral_s: None,
         };
         let labels = Labels {
             part: "validation",
@@ -466,6 +472,7 @@ mod tests {
             mlcp_thresholds: vec![0.5],
             ttc_horizons_s: vec![0.5, 2.5],
             ttc_default_s: 2.5,
+            ttc_lateral_s: None,
         };
         let labels = Labels {
             part: "reported",

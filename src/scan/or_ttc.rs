@@ -42,6 +42,17 @@ impl Policy {
         }
     }
 
+    /// `--ttc-lateral S`: a non-negative, finite number of seconds.
+    pub fn check_ttc_lateral(s: Option<f64>) -> Result<Option<f64>, String> {
+        match s {
+            Some(s) if !(s.is_finite() && s >= 0.0) => Err(format!(
+                "--ttc-lateral {s}: the lateral extrapolation must be a non-negative number of \
+                 seconds"
+            )),
+            s => Ok(s),
+        }
+    }
+
     /// Refuses a threshold override `p` of 1 or more for a union: its TTC alerts score 1, so
     /// such a threshold would silence the TTC rule without a word.
     pub fn check_union_threshold(p: Option<f64>) -> Result<(), String> {
@@ -56,18 +67,30 @@ impl Policy {
     }
 
     /// The scorer this policy gives `model`, and the union's horizon and model threshold
-    /// when it is a union.
-    pub fn scorer(self, model: Mlcp) -> (Box<dyn WindowScorer>, Option<(f64, f64)>) {
+    /// when it is a union. `ttc_lateral`: the union's TTC rule extrapolates lateral motion
+    /// for at most that long ([`TtcRule::lateral_s`], `--ttc-lateral`).
+    pub fn scorer(
+        self,
+        model: Mlcp,
+        ttc_lateral: Option<f64>,
+    ) -> (Box<dyn WindowScorer>, Option<(f64, f64)>) {
         let stored = model.card().alert_policy.clone();
         let threshold = model.threshold();
         let inner: Box<dyn WindowScorer> = Box::new(MlcpScorer::new(model));
         match (self, stored) {
             (Policy::ModelOnly, _) | (Policy::Stored, None) => (inner, None),
             (Policy::Stored, Some(a)) => (
-                Box::new(OrTtc::new(inner, a.ttc_s).with_threshold(a.threshold)),
+                Box::new(
+                    OrTtc::new(inner, a.ttc_s)
+                        .with_ttc_lateral(ttc_lateral)
+                        .with_threshold(a.threshold),
+                ),
                 Some((a.ttc_s, a.threshold)),
             ),
-            (Policy::OrTtc(s), _) => (Box::new(OrTtc::new(inner, s)), Some((s, threshold))),
+            (Policy::OrTtc(s), _) => (
+                Box::new(OrTtc::new(inner, s).with_ttc_lateral(ttc_lateral)),
+                Some((s, threshold)),
+            ),
         }
     }
 }
@@ -98,6 +121,11 @@ impl OrTtc {
             ttc,
             threshold: None,
         }
+    }
+    /// The union with its TTC rule's lateral motion extrapolated for at most `l` seconds.
+    pub fn with_ttc_lateral(mut self, l: Option<f64>) -> OrTtc {
+        self.ttc.lateral_s = l;
+        self
     }
     /// The union with the model alerting above `p` instead of at its own threshold.
     pub fn with_threshold(self, p: f64) -> OrTtc {
@@ -295,19 +323,19 @@ mod tests {
             method: "given".into(),
         };
         let nf = crate::features::FeatureSpec::default().n_features();
-        let (s, union) = Policy::Stored.scorer(model(Some(a.clone())));
+        let (s, union) = Policy::Stored.scorer(model(Some(a.clone())), None);
         assert_eq!(union, Some((2.5, 0.4)));
         assert_eq!(s.threshold(), 0.4);
         assert_eq!(s.n_features(), nf + 1);
         assert_eq!(s.name(), "mlcp:t@0.4|ttc<2.5s");
-        let (s, union) = Policy::ModelOnly.scorer(model(Some(a.clone())));
+        let (s, union) = Policy::ModelOnly.scorer(model(Some(a.clone())), None);
         assert_eq!(union, None);
         assert_eq!((s.threshold(), s.n_features()), (0.3, nf));
-        let (s, union) = Policy::Stored.scorer(model(None));
+        let (s, union) = Policy::Stored.scorer(model(None), None);
         assert_eq!(union, None);
         assert_eq!((s.threshold(), s.n_features()), (0.3, nf));
         // An explicit --or-ttc keeps the model's stored threshold, whatever the card's policy.
-        let (s, union) = Policy::OrTtc(1.5).scorer(model(Some(a)));
+        let (s, union) = Policy::OrTtc(1.5).scorer(model(Some(a)), None);
         assert_eq!(union, Some((1.5, 0.3)));
         assert_eq!((s.threshold(), s.n_features()), (0.3, nf + 1));
     }
@@ -324,6 +352,10 @@ mod tests {
         assert!(Policy::from_flags(true, Some(2.0))
             .unwrap_err()
             .contains("exclude each other"));
+        assert_eq!(Policy::check_ttc_lateral(Some(1.5)), Ok(Some(1.5)));
+        assert_eq!(Policy::check_ttc_lateral(None), Ok(None));
+        assert!(Policy::check_ttc_lateral(Some(-1.0)).is_err());
+        assert!(Policy::check_ttc_lateral(Some(f64::NAN)).is_err());
         assert!(Policy::check_union_threshold(Some(0.99)).is_ok());
         assert!(Policy::check_union_threshold(None).is_ok());
         assert!(Policy::check_union_threshold(Some(1.0))

@@ -135,7 +135,8 @@ pub fn alert_level<S: WindowScorer + ?Sized>(scorer: &S, threshold: Option<f64>)
 /// The time-to-collision baseline: alert when, extrapolating both vehicles at their current
 /// velocities (boxes keep their headings), their boxes would overlap within `ttc_s` seconds.
 /// The single feature is that time (`f64::INFINITY` beyond the horizon); the score is 1 when it
-/// is below `ttc_s`, else 0.
+/// is below `ttc_s`, else 0. With `lateral_s`, the other's motion across the ego's heading,
+/// relative to the ego, is extrapolated for at most that long (`--ttc-lateral`).
 #[derive(Clone, Copy, Debug)]
 pub struct TtcRule {
     /// Alert horizon (s); 2.5 s by default.
@@ -144,6 +145,8 @@ pub struct TtcRule {
     pub step_s: f64,
     /// Scan step (s), matched to the MLCP's R for a fair comparison.
     pub scan_step_s: f64,
+    /// How long the relative lateral motion is extrapolated (s); `None`: the whole horizon.
+    pub lateral_s: Option<f64>,
 }
 
 impl Default for TtcRule {
@@ -152,29 +155,44 @@ impl Default for TtcRule {
             ttc_s: 2.5,
             step_s: 0.05,
             scan_step_s: 0.2,
+            lateral_s: None,
         }
     }
 }
 
-/// Whether the boxes' circumscribed circles, moving at constant velocity, come within touching
-/// distance at some time in [0, horizon]: when they do not, neither can the boxes (each box
-/// lies inside its circle), so the TTC rule's box checks are skipped.
+/// Whether a relative position `p` moving at `v` for `len` seconds comes within `reach`.
 #[inline]
-fn circles_meet(ego: &Sample, other: &Sample, horizon: f64) -> bool {
-    let (px, py) = (other.x - ego.x, other.y - ego.y);
-    let (vx, vy) = (other.vx - ego.vx, other.vy - ego.vy);
-    // A micrometre of margin for rounding in the boxes' corners.
-    let reach = 0.5 * (ego.length.hypot(ego.width) + other.length.hypot(other.width)) + 1e-6;
-    let vv = vx * vx + vy * vy;
-    // The time of closest approach, clamped to the horizon.
+fn segment_meets(p: (f64, f64), v: (f64, f64), len: f64, reach: f64) -> bool {
+    let vv = v.0 * v.0 + v.1 * v.1;
+    // The time of closest approach, clamped to the segment.
     let t = if vv > 0.0 {
-        (-(px * vx + py * vy) / vv).clamp(0.0, horizon)
+        (-(p.0 * v.0 + p.1 * v.1) / vv).clamp(0.0, len)
     } else {
         0.0
     };
-    let (dx, dy) = (px + vx * t, py + vy * t);
+    let (dx, dy) = (p.0 + v.0 * t, p.1 + v.1 * t);
     // NaN states (no box) compare false here and keep the box checks, which handle them.
     (dx * dx + dy * dy).partial_cmp(&(reach * reach)) != Some(std::cmp::Ordering::Greater)
+}
+
+/// Whether the boxes' circumscribed circles come within touching distance at some time in
+/// [0, horizon], the other moving as [`TtcRule::ttc`] extrapolates it (its relative velocity,
+/// less `w` after `cap` seconds): when they do not, neither can the boxes (each box lies inside
+/// its circle), so the box checks are skipped.
+#[inline]
+fn circles_meet(ego: &Sample, other: &Sample, cap: f64, horizon: f64, w: (f64, f64)) -> bool {
+    let p = (other.x - ego.x, other.y - ego.y);
+    let v = (other.vx - ego.vx, other.vy - ego.vy);
+    // A micrometre of margin for rounding in the boxes' corners.
+    let reach = 0.5 * (ego.length.hypot(ego.width) + other.length.hypot(other.width)) + 1e-6;
+    segment_meets(p, v, cap, reach)
+        || (horizon > cap
+            && segment_meets(
+                (p.0 + v.0 * cap, p.1 + v.1 * cap),
+                (v.0 - w.0, v.1 - w.1),
+                horizon - cap,
+                reach,
+            ))
 }
 
 fn obb_at(s: &Sample, dt: f64) -> Obb {
@@ -182,22 +200,47 @@ fn obb_at(s: &Sample, dt: f64) -> Obb {
 }
 
 impl TtcRule {
-    /// Time until the constant-velocity boxes first overlap, within the horizon.
+    /// Time until the extrapolated boxes first overlap, within the horizon.
     pub fn ttc(&self, ego: &Sample, other: &Sample) -> f64 {
         let n = (self.ttc_s / self.step_s).ceil() as usize;
-        if !circles_meet(ego, other, n as f64 * self.step_s) {
+        let horizon = n as f64 * self.step_s;
+        // The across-heading unit vector and the other's relative speed along it, when the
+        // lateral motion stops before the horizon.
+        let (nx, ny, vl, cap) = match self.lateral_s {
+            Some(l) if l < horizon => {
+                let (sin, cos) = ego.yaw.sin_cos();
+                let (nx, ny) = (-sin, cos);
+                let vl = (other.vx - ego.vx) * nx + (other.vy - ego.vy) * ny;
+                (nx, ny, vl, l.max(0.0))
+            }
+            _ => (0.0, 0.0, 0.0, horizon),
+        };
+        if !circles_meet(ego, other, cap, horizon, (nx * vl, ny * vl)) {
             return f64::INFINITY;
         }
         (0..=n)
             .map(|k| k as f64 * self.step_s)
-            .find(|&dt| obb_at(ego, dt).overlaps(&obb_at(other, dt)))
+            .find(|&dt| {
+                let back = (dt - cap).max(0.0) * vl;
+                let o = Obb::new(
+                    other.x + other.vx * dt - nx * back,
+                    other.y + other.vy * dt - ny * back,
+                    other.yaw,
+                    other.length,
+                    other.width,
+                );
+                obb_at(ego, dt).overlaps(&o)
+            })
             .unwrap_or(f64::INFINITY)
     }
 }
 
 impl WindowScorer for TtcRule {
     fn name(&self) -> String {
-        format!("ttc<{:.1}s", self.ttc_s)
+        match self.lateral_s {
+            Some(l) => format!("ttc<{:.1}s,lat{l}s", self.ttc_s),
+            None => format!("ttc<{:.1}s", self.ttc_s),
+        }
     }
     fn timing(&self) -> WindowTiming {
         WindowTiming {
@@ -246,12 +289,21 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// The TTC rule's box checks at every step, without the circle prefilter.
+    /// The TTC rule's box checks at every step, without the circle prefilter: the other's
+    /// position is its constant-velocity one less the relative lateral motion after `lateral_s`.
     fn ttc_by_boxes(rule: &TtcRule, ego: &Sample, other: &Sample) -> f64 {
         let n = (rule.ttc_s / rule.step_s).ceil() as usize;
+        let (nx, ny) = (-ego.yaw.sin(), ego.yaw.cos());
+        let vl = (other.vx - ego.vx) * nx + (other.vy - ego.vy) * ny;
         (0..=n)
             .map(|k| k as f64 * rule.step_s)
-            .find(|&dt| obb_at(ego, dt).overlaps(&obb_at(other, dt)))
+            .find(|&dt| {
+                let back = rule.lateral_s.map_or(0.0, |l| (dt - l).max(0.0) * vl);
+                let mut o = *other;
+                o.x = other.x + other.vx * dt - nx * back;
+                o.y = other.y + other.vy * dt - ny * back;
+                obb_at(ego, dt).overlaps(&obb_at(&o, 0.0))
+            })
             .unwrap_or(f64::INFINITY)
     }
 
@@ -279,9 +331,10 @@ mod tests {
             x in -60.0..60.0f64, y in -8.0..8.0f64, yaw in -0.5..0.5f64,
             vx in -15.0..15.0f64, vy in -3.0..3.0f64,
             l in 3.5..18.0f64, w in 1.5..2.6f64, ttc_s in 0.5..6.0f64,
+            ego_yaw in -0.3..0.3f64, lateral in proptest::option::of(0.0..3.0f64),
         ) {
-            let rule = TtcRule { ttc_s, ..TtcRule::default() };
-            let ego = sample(0.0, 0.0, 0.0, 25.0, 0.0, 4.6, 1.9);
+            let rule = TtcRule { ttc_s, lateral_s: lateral, ..TtcRule::default() };
+            let ego = sample(0.0, 0.0, ego_yaw, 25.0, 0.0, 4.6, 1.9);
             let other = sample(x, y, yaw, 25.0 + vx, vy, l, w);
             prop_assert_eq!(rule.ttc(&ego, &other), ttc_by_boxes(&rule, &ego, &other));
         }
@@ -301,5 +354,26 @@ mod tests {
         assert!((1.5..1.6).contains(&t), "{t}");
         let beside = sample(0.0, 7.0, 0.0, 25.0, 0.0, 4.6, 1.9);
         assert_eq!(rule.ttc(&ego, &beside), f64::INFINITY);
+    }
+
+    /// A car alongside drifting towards the ego at 1 m/s from a 2.2 m side gap touches it in
+    /// 2.2 s at constant velocity; with the lateral motion extrapolated for 1.5 s it closes only
+    /// 1.5 m and does not. A cut-in at 2.5 m/s still touches within the cap.
+    #[test]
+    fn a_lateral_cap_ignores_slow_drift_but_not_a_cut_in() {
+        let full = TtcRule::default();
+        let capped = TtcRule {
+            lateral_s: Some(1.5),
+            ..TtcRule::default()
+        };
+        let ego = sample(0.0, 0.0, 0.0, 25.0, 0.0, 4.6, 1.9);
+        let drift = sample(0.0, 4.1, 0.0, 25.0, -1.0, 4.6, 1.9);
+        assert!((2.15..=2.25).contains(&full.ttc(&ego, &drift)));
+        assert_eq!(capped.ttc(&ego, &drift), f64::INFINITY);
+        let cut_in = sample(3.0, 4.1, 0.0, 25.0, -2.5, 4.6, 1.9);
+        let t = capped.ttc(&ego, &cut_in);
+        assert!(t < 1.0 && t == full.ttc(&ego, &cut_in), "{t}");
+        assert_eq!(capped.name(), "ttc<2.5s,lat1.5s");
+        assert_eq!(full.name(), "ttc<2.5s");
     }
 }

@@ -305,3 +305,38 @@ fn sample_log_events_with_the_ttc_rule_are_pinned() {
         assert_eq!(g, w);
     }
 }
+
+/// `--ttc-lateral S` caps how long the TTC rule extrapolates lateral motion: on the sample logs
+/// the capped rule still alerts every collision at least 1 s ahead, the summary records the
+/// cap, and bad values (or `--model-only`, which has no TTC rule) are refused.
+#[test]
+fn a_lateral_cap_keeps_the_sample_collisions_and_is_checked() {
+    let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs");
+    let w = Workdir::new();
+    let events = rows(&scan_events(
+        &w,
+        &samples,
+        "l",
+        &["--ttc", "2.5", "--ttc-lateral", "1.5"],
+    ));
+    let collisions: Vec<_> = events.iter().filter(|e| e["kind"] == "collision").collect();
+    assert_eq!(collisions.len(), 6, "{events:?}");
+    for c in collisions {
+        let lead: f64 = c["lead_time_s"].parse().unwrap_or(f64::NAN);
+        assert!(lead >= 1.0, "{c:?}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(w.path("l/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["model_card"]["ttc_lateral_s"].as_f64(), Some(1.5));
+    assert_eq!(summary["scorer"], "ttc<2.5s,lat1.5s");
+    let dir = samples.to_str().unwrap();
+    let bad = w.run(&["scan", dir, "--ttc-lateral=-1"]);
+    assert_eq!(bad.status.code(), Some(1), "{}", stderr(&bad));
+    assert!(
+        stderr(&bad).contains("--ttc-lateral -1"),
+        "{}",
+        stderr(&bad)
+    );
+    let o = w.run(&["scan", dir, "--model-only", "--ttc-lateral", "1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
