@@ -3,8 +3,8 @@
 //! formats, finds every truth collision at the truth's contact time (± 0.1 s) for the truth's
 //! pair and no collision elsewhere, and the CSV and MCAP copies of a log give the same events.
 //! The same holds for the extra validation corpus (`validation/sumo-extra/`, MCAP only) and the
-//! fresh collision hold-outs (`validation/sumo-fresh/` and `validation/sumo-fresh2/`, MCAP
-//! only, every log reported).
+//! fresh collision hold-outs (`validation/sumo-fresh/`, `sumo-fresh2/` and `sumo-fresh3/`,
+//! MCAP only, every log reported).
 //! `eval --experiment transfer` runs on the validation part and writes its reports.
 
 use crate::common;
@@ -152,6 +152,18 @@ fn the_fresh_collision_hold_out_reads_and_matches_its_truth() {
 fn the_second_fresh_collision_hold_out_reads_and_matches_its_truth() {
     one_split_corpus_matches_truth(
         "validation/sumo-fresh2",
+        "reported",
+        100,
+        "a hold-out: every log in the reported split",
+    );
+}
+
+/// The third fresh collision hold-out (`validation/sumo-fresh3/`, seed 53, built in stop 28
+/// after its use was declared, to test `--ttc-lateral 1.5` once).
+#[test]
+fn the_third_fresh_collision_hold_out_reads_and_matches_its_truth() {
+    one_split_corpus_matches_truth(
+        "validation/sumo-fresh3",
         "reported",
         100,
         "a hold-out: every log in the reported split",
@@ -313,6 +325,17 @@ fn the_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
 fn the_second_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
     ordinary_truth_is_committed(
         "validation/sumo-ordinary-fresh2",
+        &[("reported", 180), ("validation", 0)],
+    );
+}
+
+/// The third fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh3/`, built by
+/// `build_corpus.py --seed 59 --ordinary-only 180 --all-reported --mcap-only` in stop 28, for
+/// the test of `--ttc-lateral 1.5`): 180 logs, three hours, all in the reported split.
+#[test]
+fn the_third_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
+    ordinary_truth_is_committed(
+        "validation/sumo-ordinary-fresh3",
         &[("reported", 180), ("validation", 0)],
     );
 }
