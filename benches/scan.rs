@@ -39,7 +39,9 @@ fn one_hour(c: &mut Criterion) {
     let scorer = MlcpScorer::new(scan_common::bundled_or_fixture_model());
     // What plain `scan` runs: the card's alert policy (the bundled model's is the model or the
     // TTC rule; the fixture has none, so it is the model alone).
-    let (default_scorer, _) = Policy::Stored.scorer(scan_common::bundled_or_fixture_model(), None);
+    let (default_scorer, _) = Policy::Stored
+        .scorer(scan_common::bundled_or_fixture_model(), None, None)
+        .expect("a scorer");
     let settings = ScanSettings::default();
     let fault = FaultConfig::default();
     let dir = tempfile::tempdir().expect("temp dir");

@@ -272,7 +272,9 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     let (model, sha256) = (loaded.model, loaded.sha256);
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
     let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
-    let (scorer, _) = policy.scorer(model, lateral);
+    let (scorer, _) = policy
+        .scorer(model, lateral, None)
+        .map_err(anyhow::Error::msg)?;
     let sweep = Sweep {
         ttc_lateral_s: lateral,
         ..Sweep::default()

@@ -142,10 +142,9 @@ pub fn run(ctx: &Ctx, args: &QueryArgs) -> anyhow::Result<Outcome> {
     }
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
     let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
-    let (scorer, union) = policy.scorer(load_model(args.model.as_ref())?, lateral);
-    if union.is_some() {
-        Policy::check_union_threshold(args.threshold).map_err(anyhow::Error::msg)?;
-    }
+    let (scorer, _) = policy
+        .scorer(load_model(args.model.as_ref())?, lateral, args.threshold)
+        .map_err(anyhow::Error::msg)?;
     let opts = ReadOptions {
         ego_id: args.ego,
         ..ReadOptions::default()

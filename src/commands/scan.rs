@@ -12,6 +12,7 @@ use crate::ingest::ReadOptions;
 use crate::mlcp::{ModelSource, MODEL_ENV};
 use crate::road::RoadFrame;
 use crate::scan::config::{parse_class_list, parse_ego_size, ClassList, ScanConfig};
+use crate::scan::or_ttc::horizon;
 use crate::scan::report::{
     events_frame_detailed, logs_frame_detailed, render_table, traces_frame, EventDetail,
     EventTrace, LogEvent, LogRow,
@@ -150,9 +151,7 @@ pub(super) struct ScorerChoice {
 pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
     let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
     if let Some(ttc_s) = args.ttc {
-        if !(ttc_s.is_finite() && ttc_s > 0.0) {
-            anyhow::bail!("--ttc {ttc_s}: the horizon must be a positive number of seconds");
-        }
+        let ttc_s = horizon("--ttc", ttc_s).map_err(anyhow::Error::msg)?;
         let rule = TtcRule {
             ttc_s,
             lateral_s: lateral,
@@ -167,17 +166,14 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
         });
     }
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
-    let choice = model_scorer(args.model.as_deref(), policy, lateral)?;
-    if choice.card["kind"] == "or_ttc" {
-        Policy::check_union_threshold(args.threshold).map_err(anyhow::Error::msg)?;
-    }
-    Ok(choice)
+    model_scorer(args.model.as_deref(), policy, lateral, args.threshold)
 }
 
 fn model_scorer(
     path: Option<&Path>,
     policy: Policy,
     ttc_lateral: Option<f64>,
+    threshold: Option<f64>,
 ) -> anyhow::Result<ScorerChoice> {
     let source = ModelSource::resolve(path);
     if let ModelSource::File(p) = &source {
@@ -195,7 +191,9 @@ fn model_scorer(
         .load()
         .with_context(|| format!("loading the model: {source}"))?;
     let mut card = serde_json::to_value(loaded.model.card())?;
-    let (scorer, union) = policy.scorer(loaded.model, ttc_lateral);
+    let (scorer, union) = policy
+        .scorer(loaded.model, ttc_lateral, threshold)
+        .map_err(anyhow::Error::msg)?;
     if let Some((ttc_s, threshold)) = union {
         card = serde_json::json!({
             "kind": "or_ttc", "ttc_s": ttc_s, "threshold": threshold,

@@ -277,9 +277,7 @@ fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
         _ => {}
     }
     if let Some(s) = args.or_ttc {
-        if !(s.is_finite() && s > 0.0) {
-            anyhow::bail!("--or-ttc {s}: the horizon must be a positive number of seconds");
-        }
+        crate::scan::or_ttc::horizon("--or-ttc", s).map_err(anyhow::Error::msg)?;
     }
     if let Some(p) = args.or_ttc_threshold {
         if !(0.0..1.0).contains(&p) {

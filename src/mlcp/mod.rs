@@ -107,4 +107,4 @@ impl ModelError {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

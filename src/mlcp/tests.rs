@@ -5,7 +5,9 @@ use crate::features::FeatureSpec;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-fn small_model() -> (Mlcp, Vec<f64>) {
+/// A 10-tree forest on random windows (threshold 0.3) and those windows; other modules' tests
+/// build their models from it.
+pub(crate) fn small_model() -> (Mlcp, Vec<f64>) {
     let spec = FeatureSpec::default();
     let nf = spec.n_features();
     let mut r = StdRng::seed_from_u64(5);

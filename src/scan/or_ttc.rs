@@ -15,6 +15,9 @@ use crate::mlcp::Mlcp;
 use crate::road::RoadFrame;
 use std::cell::RefCell;
 
+/// A policy's scorer, and the union's TTC horizon and model threshold when it is a union.
+pub type PolicyScorer = (Box<dyn WindowScorer>, Option<(f64, f64)>);
+
 /// How a model file alerts: `scan`, `query` and `eval --experiment transfer` read it from
 /// their `--model-only` and `--or-ttc` flags.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,10 +37,7 @@ impl Policy {
         match (model_only, or_ttc) {
             (true, Some(_)) => Err("--model-only and --or-ttc exclude each other".into()),
             (true, None) => Ok(Policy::ModelOnly),
-            (false, Some(s)) if !(s.is_finite() && s > 0.0) => Err(format!(
-                "--or-ttc {s}: the horizon must be a positive number of seconds"
-            )),
-            (false, Some(s)) => Ok(Policy::OrTtc(s)),
+            (false, Some(s)) => Ok(Policy::OrTtc(horizon("--or-ttc", s)?)),
             (false, None) => Ok(Policy::Stored),
         }
     }
@@ -68,30 +68,41 @@ impl Policy {
 
     /// The scorer this policy gives `model`, and the union's horizon and model threshold
     /// when it is a union. `ttc_lateral`: the union's TTC rule extrapolates lateral motion
-    /// for at most that long ([`TtcRule::lateral_s`], `--ttc-lateral`).
+    /// for at most that long ([`TtcRule::lateral_s`], `--ttc-lateral`). `threshold`: the
+    /// caller's `--threshold` override, refused for a union when it is 1 or more
+    /// ([`Policy::check_union_threshold`]).
     pub fn scorer(
         self,
         model: Mlcp,
         ttc_lateral: Option<f64>,
-    ) -> (Box<dyn WindowScorer>, Option<(f64, f64)>) {
+        threshold: Option<f64>,
+    ) -> Result<PolicyScorer, String> {
         let stored = model.card().alert_policy.clone();
-        let threshold = model.threshold();
+        let model_threshold = model.threshold();
         let inner: Box<dyn WindowScorer> = Box::new(MlcpScorer::new(model));
-        match (self, stored) {
-            (Policy::ModelOnly, _) | (Policy::Stored, None) => (inner, None),
-            (Policy::Stored, Some(a)) => (
-                Box::new(
-                    OrTtc::new(inner, a.ttc_s)
-                        .with_ttc_lateral(ttc_lateral)
-                        .with_threshold(a.threshold),
-                ),
-                Some((a.ttc_s, a.threshold)),
-            ),
-            (Policy::OrTtc(s), _) => (
-                Box::new(OrTtc::new(inner, s).with_ttc_lateral(ttc_lateral)),
-                Some((s, threshold)),
-            ),
+        let (ttc_s, union_threshold) = match (self, stored) {
+            (Policy::ModelOnly, _) | (Policy::Stored, None) => return Ok((inner, None)),
+            (Policy::Stored, Some(a)) => (a.ttc_s, Some(a.threshold)),
+            (Policy::OrTtc(s), _) => (s, None),
+        };
+        Policy::check_union_threshold(threshold)?;
+        let mut union = OrTtc::new(inner, ttc_s).with_ttc_lateral(ttc_lateral);
+        if let Some(p) = union_threshold {
+            union = union.with_threshold(p);
         }
+        let p = union_threshold.unwrap_or(model_threshold);
+        Ok((Box::new(union), Some((ttc_s, p))))
+    }
+}
+
+/// `s` when it is a positive, finite number of seconds (a TTC horizon given as `flag`).
+pub fn horizon(flag: &str, s: f64) -> Result<f64, String> {
+    if s.is_finite() && s > 0.0 {
+        Ok(s)
+    } else {
+        Err(format!(
+            "{flag} {s}: the horizon must be a positive number of seconds"
+        ))
     }
 }
 
@@ -291,28 +302,15 @@ mod tests {
             .collect()
     }
 
-    /// A small forest on random data, threshold 0.3, with `policy` on its card.
+    /// The shared small test forest (threshold 0.3) named `t`, with `policy` on its card.
     fn model(policy: Option<crate::mlcp::card::AlertPolicy>) -> Mlcp {
-        use crate::features::FeatureSpec;
-        use crate::mlcp::{fit_forest, ForestParams, ModelCard};
-        let spec = FeatureSpec::default();
-        let nf = spec.n_features();
-        let x: Vec<f64> = (0..60 * nf)
-            .map(|i| ((i * 7919) % 101) as f64 / 101.0)
-            .collect();
-        let y: Vec<u8> = (0..60).map(|i| (x[i * nf + 3] > 0.5) as u8).collect();
-        let p = ForestParams {
-            n_trees: 5,
-            ..Default::default()
-        };
-        let forest = fit_forest(&x, &y, nf, &p).unwrap();
-        let card = ModelCard {
+        let (m, _) = crate::mlcp::tests::small_model();
+        let card = crate::mlcp::ModelCard {
             name: "t".into(),
-            params: Some(p),
             alert_policy: policy,
-            ..Default::default()
+            ..m.card().clone()
         };
-        Mlcp::new(spec, forest, 0.3, card).unwrap()
+        Mlcp::new(m.spec().clone(), m.forest().unwrap().clone(), 0.3, card).unwrap()
     }
 
     #[test]
@@ -323,19 +321,25 @@ mod tests {
             method: "given".into(),
         };
         let nf = crate::features::FeatureSpec::default().n_features();
-        let (s, union) = Policy::Stored.scorer(model(Some(a.clone())), None);
+        let (s, union) = Policy::Stored
+            .scorer(model(Some(a.clone())), None, None)
+            .unwrap();
         assert_eq!(union, Some((2.5, 0.4)));
         assert_eq!(s.threshold(), 0.4);
         assert_eq!(s.n_features(), nf + 1);
         assert_eq!(s.name(), "mlcp:t@0.4|ttc<2.5s");
-        let (s, union) = Policy::ModelOnly.scorer(model(Some(a.clone())), None);
+        let (s, union) = Policy::ModelOnly
+            .scorer(model(Some(a.clone())), None, None)
+            .unwrap();
         assert_eq!(union, None);
         assert_eq!((s.threshold(), s.n_features()), (0.3, nf));
-        let (s, union) = Policy::Stored.scorer(model(None), None);
+        let (s, union) = Policy::Stored.scorer(model(None), None, None).unwrap();
         assert_eq!(union, None);
         assert_eq!((s.threshold(), s.n_features()), (0.3, nf));
         // An explicit --or-ttc keeps the model's stored threshold, whatever the card's policy.
-        let (s, union) = Policy::OrTtc(1.5).scorer(model(Some(a)), None);
+        let (s, union) = Policy::OrTtc(1.5)
+            .scorer(model(Some(a)), None, None)
+            .unwrap();
         assert_eq!(union, Some((1.5, 0.3)));
         assert_eq!((s.threshold(), s.n_features()), (0.3, nf + 1));
     }
