@@ -70,9 +70,15 @@ pub struct EvalArgs {
     #[arg(long, conflicts_with = "or_ttc")]
     pub model_only: bool,
     /// `transfer`: the TTC rule (beside the model, in its sweep, and in a union) extrapolates
-    /// lateral motion for at most this many seconds (`scan --ttc-lateral`).
+    /// lateral motion for at most this many seconds (`scan --ttc-lateral`; in a union it
+    /// replaces the card's policy's cap, `inf`: no cap). Without it, only the card's policy
+    /// caps the union's rule; the rule beside the model is uncapped.
     #[arg(long, value_name = "SECONDS")]
     pub ttc_lateral: Option<f64>,
+    /// `transfer`: check each alert run's start every R/N seconds back (`scan
+    /// --start-substeps`), for every scorer.
+    #[arg(long, value_name = "N")]
+    pub start_substeps: Option<u32>,
     /// Which experiment to run.
     #[arg(long, value_enum, default_value = "all")]
     pub experiment: Experiment,
@@ -275,8 +281,19 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     let (scorer, _) = policy
         .scorer(model, lateral, None)
         .map_err(anyhow::Error::msg)?;
+    // The TTC rule beside the model is `scan --ttc`'s: capped only by the flag, not by the
+    // card's policy.
+    let start_substeps = args
+        .start_substeps
+        .unwrap_or(crate::scan::ScanSettings::default().start_substeps);
+    anyhow::ensure!(
+        (1..=crate::scan::MAX_START_SUBSTEPS).contains(&start_substeps),
+        "--start-substeps {start_substeps}: must be a whole number in [1, {}]",
+        crate::scan::MAX_START_SUBSTEPS
+    );
     let sweep = Sweep {
-        ttc_lateral_s: lateral,
+        start_substeps,
+        ttc_lateral_s: Policy::lateral(lateral, None),
         ..Sweep::default()
     };
     let mut threshold = scorer.threshold();

@@ -70,7 +70,7 @@ pub struct QueryArgs {
     #[arg(long, value_name = "SECONDS")]
     pub or_ttc: Option<f64>,
     /// The union's time-to-collision rule extrapolates lateral motion for at most this many
-    /// seconds (`scan --ttc-lateral`).
+    /// seconds (`scan --ttc-lateral`; it replaces the card's policy's cap, `inf`: no cap).
     #[arg(long, value_name = "SECONDS", conflicts_with = "model_only")]
     pub ttc_lateral: Option<f64>,
     /// Print the answer as JSON on stdout.

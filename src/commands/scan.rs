@@ -67,9 +67,15 @@ pub struct ScanArgs {
     /// The time-to-collision rule (with --ttc, --or-ttc, or in the card's alert policy)
     /// extrapolates the other's motion across the ego's heading for at most this many seconds
     /// of its horizon, not the whole horizon (a car drifting sideways within its lane then
-    /// raises no alert). Not with --model-only.
+    /// raises no alert). It replaces the card's policy's own cap (the bundled model's is
+    /// 1.5 s); `inf`: no cap. Not with --model-only.
     #[arg(long, value_name = "SECONDS", conflicts_with = "model_only")]
     pub ttc_lateral: Option<f64>,
+    /// Before each alert run's first window on the R grid (0.2 s), score the windows ending
+    /// R/N, 2R/N, … earlier too and start the alert at the earliest that alerts, as a scan
+    /// every R/N would (1: off; at most 10).
+    #[arg(long, value_name = "N")]
+    pub start_substeps: Option<u32>,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).
     #[arg(long, value_name = "LOCATION", default_value = "reports/scan")]
     pub out: String,
@@ -125,6 +131,7 @@ impl ScanArgs {
             or_ttc: None,
             model_only: false,
             ttc_lateral: None,
+            start_substeps: None,
             out,
             shard: None,
             ego: None,
@@ -152,17 +159,27 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
     let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
     if let Some(ttc_s) = args.ttc {
         let ttc_s = horizon("--ttc", ttc_s).map_err(anyhow::Error::msg)?;
+        if let Some(p) = args.threshold {
+            anyhow::bail!(
+                "--threshold {p} with --ttc {ttc_s}: the time-to-collision rule alone has no \
+                 threshold (it alerts where the boxes would touch within the horizon); drop \
+                 --threshold, or change --ttc"
+            );
+        }
+        let lateral_s = Policy::lateral(lateral, None);
+        let mut card = serde_json::json!({ "kind": "ttc_rule", "ttc_s": ttc_s });
+        if let Some(l) = lateral_s {
+            card["ttc_lateral_s"] = serde_json::json!(l);
+        }
         let rule = TtcRule {
             ttc_s,
-            lateral_s: lateral,
+            lateral_s,
             ..TtcRule::default()
         };
         return Ok(ScorerChoice {
             scorer: Box::new(rule),
             model: None,
-            card: serde_json::json!({
-                "kind": "ttc_rule", "ttc_s": ttc_s, "ttc_lateral_s": lateral
-            }),
+            card,
         });
     }
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
@@ -194,10 +211,10 @@ fn model_scorer(
     let (scorer, union) = policy
         .scorer(loaded.model, ttc_lateral, threshold)
         .map_err(anyhow::Error::msg)?;
-    if let Some((ttc_s, threshold)) = union {
+    if let Some(u) = union {
         card = serde_json::json!({
-            "kind": "or_ttc", "ttc_s": ttc_s, "threshold": threshold,
-            "ttc_lateral_s": ttc_lateral, "model": card
+            "kind": "or_ttc", "ttc_s": u.ttc_s, "threshold": u.threshold,
+            "ttc_lateral_s": u.lateral_s, "model": card
         });
     }
     Ok(ScorerChoice {
@@ -386,10 +403,13 @@ pub(super) fn settings(args: &ScanArgs, fault: &FaultConfig) -> anyhow::Result<S
     if let Some(c) = &args.classes {
         s.classes = c.0.clone();
     }
+    if let Some(n) = args.start_substeps {
+        s.start_substeps = n;
+    }
     s.proximity.lane_width_m = fault.lane_width_m.or_default();
     s.proximity.lane_width_auto = fault.lane_width_m.is_auto();
     s.validate()
-        .map_err(|e| anyhow::anyhow!("{e} (check --threshold)"))?;
+        .map_err(|e| anyhow::anyhow!("{e} (check --threshold and --start-substeps)"))?;
     Ok(s)
 }
 

@@ -114,7 +114,8 @@ fn ids(
     });
     // Only when given, so that manifests written before the flag keep their settings id.
     if let Some(l) = args.ttc_lateral {
-        key["ttc_lateral"] = serde_json::json!(l);
+        // As text: JSON has no infinity (`inf` is no cap).
+        key["ttc_lateral"] = serde_json::json!(l.to_string());
     }
     let settings = format!(
         "xxh3:{:016x}",

@@ -120,6 +120,11 @@ pub struct TrainArgs {
     /// above P); the model alone keeps the stored threshold.
     #[arg(long, value_name = "P", requires = "or_ttc")]
     pub or_ttc_threshold: Option<f64>,
+    /// With --or-ttc: the policy's TTC rule extrapolates the other's motion across the ego's
+    /// heading for at most this many seconds of its horizon (`scan --ttc-lateral`, which
+    /// replaces it at scan time).
+    #[arg(long, value_name = "SECONDS", requires = "or_ttc")]
+    pub or_ttc_lateral: Option<f64>,
 }
 
 /// Hyperparameters a `--config` TOML file may set.
@@ -210,6 +215,9 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     if let Some(p) = args.or_ttc_threshold {
         c.push_str(&format!(" --or-ttc-threshold {p}"));
     }
+    if let Some(l) = args.or_ttc_lateral {
+        c.push_str(&format!(" --or-ttc-lateral {l}"));
+    }
     if !args.ablate.is_empty() {
         let names: Vec<&str> = args.ablate.iter().map(|n| n.trim()).collect();
         c.push_str(&format!(" --ablate {}", names.join(",")));
@@ -282,6 +290,14 @@ fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
     if let Some(p) = args.or_ttc_threshold {
         if !(0.0..1.0).contains(&p) {
             anyhow::bail!("--or-ttc-threshold must be a score in [0, 1), got {p}");
+        }
+    }
+    if let Some(l) = args.or_ttc_lateral {
+        if !(l.is_finite() && l >= 0.0) {
+            anyhow::bail!(
+                "--or-ttc-lateral must be a non-negative number of seconds, got {l} (leave it \
+                 out for no cap)"
+            );
         }
     }
     for (flag, v) in [
@@ -478,8 +494,12 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
             .map(|(ttc_s, threshold)| crate::mlcp::card::AlertPolicy {
                 ttc_s,
                 threshold,
+                ttc_lateral_s: args.or_ttc_lateral,
                 method: format!(
-                    "given by `train --or-ttc {ttc_s} --or-ttc-threshold {threshold}`, chosen outside training (e.g. on validation logs)"
+                    "given by `train --or-ttc {ttc_s} --or-ttc-threshold {threshold}{}`, chosen outside training (e.g. on validation logs)",
+                    args.or_ttc_lateral
+                        .map(|l| format!(" --or-ttc-lateral {l}"))
+                        .unwrap_or_default()
                 ),
             }),
         recipe: crate::mlcp::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {

@@ -51,7 +51,7 @@ pub struct ModelCard {
     pub alert_policy: Option<AlertPolicy>,
 }
 
-/// `train --or-ttc S --or-ttc-threshold P`: by default `scan` alerts where the model's score
+/// `train --or-ttc S --or-ttc-threshold P [--or-ttc-lateral L]`: by default `scan` alerts where the model's score
 /// is strictly above `threshold` or the time-to-collision rule with horizon `ttc_s` fires
 /// (`scan --model-only` scores with the model alone at [`ThresholdInfo::value`]).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -59,6 +59,11 @@ pub struct AlertPolicy {
     pub ttc_s: f64,
     /// The model's threshold within the union.
     pub threshold: f64,
+    /// The TTC rule extrapolates the other's motion across the ego's heading for at most this
+    /// many seconds of its horizon (`train --or-ttc-lateral`; `scan --ttc-lateral`); absent:
+    /// the whole horizon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ttc_lateral_s: Option<f64>,
     /// How the policy was chosen (given by `train`, from outside training).
     pub method: String,
 }
@@ -297,9 +302,15 @@ impl ModelCard {
             );
         }
         if let Some(a) = &self.alert_policy {
+            let motion = match a.ttc_lateral_s {
+                Some(l) => format!(
+                    "at constant velocity, the other's motion across the ego's heading for at most **{l} s** of it"
+                ),
+                None => "at constant velocity".into(),
+            };
             let _ = writeln!(
                 s,
-                "## Alert policy\n\n`scan` alerts by default where the vote share > **{:.4}** or the time-to-collision rule fires (the boxes touch within **{} s** at constant velocity); `scan --model-only` alerts with the model alone at the threshold above.\n\nHow it was set: {}.\n",
+                "## Alert policy\n\n`scan` alerts by default where the vote share > **{:.4}** or the time-to-collision rule fires (the boxes touch within **{} s** {motion}); `scan --model-only` alerts with the model alone at the threshold above.\n\nHow it was set: {}.\n",
                 a.threshold, a.ttc_s, a.method
             );
         }

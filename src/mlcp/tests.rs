@@ -119,6 +119,7 @@ fn the_card_states_its_alert_policy_and_which_negatives_set_the_threshold() {
     card.alert_policy = Some(card::AlertPolicy {
         ttc_s: 2.5,
         threshold: 0.4,
+        ttc_lateral_s: None,
         method: "given by `train --or-ttc 2.5 --or-ttc-threshold 0.4`".into(),
     });
     card.threshold.negatives = Some("out-of-fold negatives".into());
@@ -141,5 +142,21 @@ fn the_card_states_its_alert_policy_and_which_negatives_set_the_threshold() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("m.mlcp");
     m2.save(&path).unwrap();
+    assert_eq!(Mlcp::load(&path).unwrap().card(), &card);
+    // With a lateral cap, the card says so and the cap survives the file too.
+    card.alert_policy.as_mut().unwrap().ttc_lateral_s = Some(1.5);
+    let md = card.to_markdown();
+    assert!(
+        md.contains("across the ego's heading for at most **1.5 s** of it"),
+        "{md}"
+    );
+    let m3 = Mlcp::new(
+        m.spec().clone(),
+        m.forest().unwrap().clone(),
+        0.3,
+        card.clone(),
+    )
+    .unwrap();
+    m3.save(&path).unwrap();
     assert_eq!(Mlcp::load(&path).unwrap().card(), &card);
 }

@@ -243,6 +243,8 @@ pub struct Sweep {
     pub ttc_default_s: f64,
     /// The TTC rule's lateral extrapolation limit ([`TtcRule::lateral_s`]; `--ttc-lateral`).
     pub ttc_lateral_s: Option<f64>,
+    /// [`ScanSettings::start_substeps`] for every scorer (`--start-substeps`).
+    pub start_substeps: u32,
 }
 
 impl Default for Sweep {
@@ -252,6 +254,7 @@ impl Default for Sweep {
             ttc_horizons_s: (2..=24).map(|k| f64::from(k) / 4.0).collect(),
             ttc_default_s: 2.5,
             ttc_lateral_s: None,
+            start_substeps: ScanSettings::default().start_substeps,
         }
     }
 }
@@ -281,6 +284,7 @@ pub fn choose_threshold(
     let truths: Vec<KnownTruth> = logs.iter().map(|l| l.truth.known()).collect();
     let base = ScanSettings {
         parallel_pairs: false,
+        start_substeps: sweep.start_substeps,
         ..Default::default()
     };
     let ttc = TtcRule {
@@ -334,6 +338,7 @@ pub fn run(
     let truths: Vec<KnownTruth> = logs.iter().map(|l| l.truth.known()).collect();
     let base = ScanSettings {
         parallel_pairs: false,
+        start_substeps: sweep.start_substeps,
         ..Default::default()
     };
     let at = |t: Option<f64>| ScanSettings {
@@ -435,6 +440,7 @@ mod tests {
             ttc_horizons_s: vec![2.5],
             ttc_default_s: 2.5,
             ttc_lateral_s: None,
+            start_substeps: ScanSettings::default().start_substeps,
         };
         let labels = Labels {
             part: "validation",
@@ -473,6 +479,7 @@ mod tests {
             ttc_horizons_s: vec![0.5, 2.5],
             ttc_default_s: 2.5,
             ttc_lateral_s: None,
+            start_substeps: ScanSettings::default().start_substeps,
         };
         let labels = Labels {
             part: "reported",

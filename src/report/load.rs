@@ -206,11 +206,15 @@ fn read_summary(dir: &Path, has_traces: bool) -> Result<ScanInfo, ReportError> {
         model_name: match card_kind.as_str() {
             "" => s("/model_card/name"),
             "or_ttc" => format!(
-                "{} or TTC < {} s",
+                "{} or TTC < {} s{}",
                 s("/model_card/model/name"),
                 v.pointer("/model_card/ttc_s")
                     .and_then(|x| x.as_f64())
-                    .unwrap_or(f64::NAN)
+                    .unwrap_or(f64::NAN),
+                v.pointer("/model_card/ttc_lateral_s")
+                    .and_then(|x| x.as_f64())
+                    .map(|l| format!(" (lateral {l} s)"))
+                    .unwrap_or_default()
             ),
             _ => card_kind,
         },

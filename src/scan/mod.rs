@@ -112,12 +112,27 @@ pub enum EgoChoice {
     EachVehicle,
 }
 
+fn is_one(n: &u32) -> bool {
+    *n == 1
+}
+
+/// The largest [`ScanSettings::start_substeps`].
+pub const MAX_START_SUBSTEPS: u32 = 10;
+
 /// How logs are scanned.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ScanSettings {
     pub proximity: Proximity,
     /// Alert runs closer than this (s) merge.
     pub merge_gap_s: f64,
+    /// Where an alert run starts on the R grid, the windows ending R/N, 2R/N, … before its
+    /// first window are scored too, and the run starts at the earliest of them that alerts
+    /// (back to the first that does not): an alert can start between grid points, as it would
+    /// in a scan every R/N, at the cost of a few windows per run. 1: off (`--start-substeps`).
+    /// Left out of the serialised settings when 1, so that shard manifests written before it
+    /// keep their settings id.
+    #[serde(skip_serializing_if = "is_one")]
+    pub start_substeps: u32,
     /// Collision check step (s).
     pub contact_step_s: f64,
     /// Windows scored per batch.
@@ -142,6 +157,7 @@ impl Default for ScanSettings {
         ScanSettings {
             proximity: Proximity::default(),
             merge_gap_s: 1.0,
+            start_substeps: 1,
             contact_step_s: 0.05,
             batch_size: 512,
             threshold: None,
@@ -233,6 +249,13 @@ impl ScanSettings {
                 field,
                 value,
                 requirement: "positive and finite",
+            });
+        }
+        if !(1..=MAX_START_SUBSTEPS).contains(&self.start_substeps) {
+            return Err(ScanError::BadSetting {
+                field: "start_substeps",
+                value: f64::from(self.start_substeps),
+                requirement: "a whole number in [1, 10]",
             });
         }
         if self.batch_size == 0 {

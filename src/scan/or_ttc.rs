@@ -15,8 +15,18 @@ use crate::mlcp::Mlcp;
 use crate::road::RoadFrame;
 use std::cell::RefCell;
 
-/// A policy's scorer, and the union's TTC horizon and model threshold when it is a union.
-pub type PolicyScorer = (Box<dyn WindowScorer>, Option<(f64, f64)>);
+/// How a union alerts: the TTC rule's horizon and lateral cap, and the model's threshold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Union {
+    pub ttc_s: f64,
+    /// The model's threshold within the union.
+    pub threshold: f64,
+    /// [`TtcRule::lateral_s`].
+    pub lateral_s: Option<f64>,
+}
+
+/// A policy's scorer, and how it alerts when it is a union.
+pub type PolicyScorer = (Box<dyn WindowScorer>, Option<Union>);
 
 /// How a model file alerts: `scan`, `query` and `eval --experiment transfer` read it from
 /// their `--model-only` and `--or-ttc` flags.
@@ -42,14 +52,25 @@ impl Policy {
         }
     }
 
-    /// `--ttc-lateral S`: a non-negative, finite number of seconds.
+    /// `--ttc-lateral S`: a non-negative number of seconds, or `inf` for no cap (the whole
+    /// horizon, overriding a card's stored cap).
     pub fn check_ttc_lateral(s: Option<f64>) -> Result<Option<f64>, String> {
         match s {
-            Some(s) if !(s.is_finite() && s >= 0.0) => Err(format!(
+            Some(s) if s.is_nan() || s < 0.0 => Err(format!(
                 "--ttc-lateral {s}: the lateral extrapolation must be a non-negative number of \
-                 seconds"
+                 seconds (or inf for none)"
             )),
             s => Ok(s),
+        }
+    }
+
+    /// The TTC rule's lateral cap: the `--ttc-lateral` flag's (checked by
+    /// [`Policy::check_ttc_lateral`]; `inf`: none) when given, else `stored` (a card's).
+    pub fn lateral(flag: Option<f64>, stored: Option<f64>) -> Option<f64> {
+        match flag {
+            Some(l) if l.is_infinite() => None,
+            Some(l) => Some(l),
+            None => stored,
         }
     }
 
@@ -66,10 +87,12 @@ impl Policy {
         }
     }
 
-    /// The scorer this policy gives `model`, and the union's horizon and model threshold
-    /// when it is a union. `ttc_lateral`: the union's TTC rule extrapolates lateral motion
-    /// for at most that long ([`TtcRule::lateral_s`], `--ttc-lateral`). `threshold`: the
-    /// caller's `--threshold` override, refused for a union when it is 1 or more
+    /// The scorer this policy gives `model`, and how it alerts when it is a union.
+    /// `ttc_lateral`: the `--ttc-lateral` flag ([`Policy::lateral`]): the union's TTC rule
+    /// extrapolates lateral motion for at most that long ([`TtcRule::lateral_s`]); without it
+    /// the card's policy's cap applies (`--or-ttc S` has none). `threshold`: the caller's
+    /// `--threshold` override, which becomes the model's threshold within a union (so the
+    /// scorer's name says it), refused there when it is 1 or more
     /// ([`Policy::check_union_threshold`]).
     pub fn scorer(
         self,
@@ -80,18 +103,26 @@ impl Policy {
         let stored = model.card().alert_policy.clone();
         let model_threshold = model.threshold();
         let inner: Box<dyn WindowScorer> = Box::new(MlcpScorer::new(model));
-        let (ttc_s, union_threshold) = match (self, stored) {
+        let (ttc_s, union_threshold, stored_lateral) = match (self, stored) {
             (Policy::ModelOnly, _) | (Policy::Stored, None) => return Ok((inner, None)),
-            (Policy::Stored, Some(a)) => (a.ttc_s, Some(a.threshold)),
-            (Policy::OrTtc(s), _) => (s, None),
+            (Policy::Stored, Some(a)) => (a.ttc_s, Some(a.threshold), a.ttc_lateral_s),
+            (Policy::OrTtc(s), _) => (s, None, None),
         };
         Policy::check_union_threshold(threshold)?;
-        let mut union = OrTtc::new(inner, ttc_s).with_ttc_lateral(ttc_lateral);
-        if let Some(p) = union_threshold {
+        let lateral_s = Policy::lateral(ttc_lateral, stored_lateral);
+        let mut union = OrTtc::new(inner, ttc_s).with_ttc_lateral(lateral_s);
+        if let Some(p) = threshold.or(union_threshold) {
             union = union.with_threshold(p);
         }
-        let p = union_threshold.unwrap_or(model_threshold);
-        Ok((Box::new(union), Some((ttc_s, p))))
+        let threshold = threshold.or(union_threshold).unwrap_or(model_threshold);
+        Ok((
+            Box::new(union),
+            Some(Union {
+                ttc_s,
+                threshold,
+                lateral_s,
+            }),
+        ))
     }
 }
 
@@ -318,30 +349,71 @@ mod tests {
         let a = crate::mlcp::card::AlertPolicy {
             ttc_s: 2.5,
             threshold: 0.4,
+            ttc_lateral_s: None,
             method: "given".into(),
         };
+        let union = |ttc_s, threshold, lateral_s| {
+            Some(Union {
+                ttc_s,
+                threshold,
+                lateral_s,
+            })
+        };
         let nf = crate::features::FeatureSpec::default().n_features();
-        let (s, union) = Policy::Stored
+        let (s, u) = Policy::Stored
             .scorer(model(Some(a.clone())), None, None)
             .unwrap();
-        assert_eq!(union, Some((2.5, 0.4)));
+        assert_eq!(u, union(2.5, 0.4, None));
         assert_eq!(s.threshold(), 0.4);
         assert_eq!(s.n_features(), nf + 1);
         assert_eq!(s.name(), "mlcp:t@0.4|ttc<2.5s");
-        let (s, union) = Policy::ModelOnly
+        let (s, u) = Policy::ModelOnly
             .scorer(model(Some(a.clone())), None, None)
             .unwrap();
-        assert_eq!(union, None);
+        assert_eq!(u, None);
         assert_eq!((s.threshold(), s.n_features()), (0.3, nf));
-        let (s, union) = Policy::Stored.scorer(model(None), None, None).unwrap();
-        assert_eq!(union, None);
+        let (s, u) = Policy::Stored.scorer(model(None), None, None).unwrap();
+        assert_eq!(u, None);
         assert_eq!((s.threshold(), s.n_features()), (0.3, nf));
         // An explicit --or-ttc keeps the model's stored threshold, whatever the card's policy.
-        let (s, union) = Policy::OrTtc(1.5)
-            .scorer(model(Some(a)), None, None)
+        let (s, u) = Policy::OrTtc(1.5)
+            .scorer(model(Some(a.clone())), None, None)
             .unwrap();
-        assert_eq!(union, Some((1.5, 0.3)));
+        assert_eq!(u, union(1.5, 0.3, None));
         assert_eq!((s.threshold(), s.n_features()), (0.3, nf + 1));
+        // A --threshold override is the union's model threshold, and its name says so.
+        let (s, u) = Policy::Stored
+            .scorer(model(Some(a.clone())), None, Some(0.2))
+            .unwrap();
+        assert_eq!(u, union(2.5, 0.2, None));
+        assert_eq!(
+            (s.threshold(), s.name().as_str()),
+            (0.2, "mlcp:t@0.2|ttc<2.5s")
+        );
+        // A stored lateral cap applies unless --ttc-lateral replaces it (inf: none);
+        // --or-ttc S does not take the card's cap.
+        let capped = crate::mlcp::card::AlertPolicy {
+            ttc_lateral_s: Some(1.5),
+            ..a
+        };
+        let (s, u) = Policy::Stored
+            .scorer(model(Some(capped.clone())), None, None)
+            .unwrap();
+        assert_eq!(u, union(2.5, 0.4, Some(1.5)));
+        assert_eq!(s.name(), "mlcp:t@0.4|ttc<2.5s,lat1.5s");
+        let (_, u) = Policy::Stored
+            .scorer(model(Some(capped.clone())), Some(0.5), None)
+            .unwrap();
+        assert_eq!(u, union(2.5, 0.4, Some(0.5)));
+        let (s, u) = Policy::Stored
+            .scorer(model(Some(capped.clone())), Some(f64::INFINITY), None)
+            .unwrap();
+        assert_eq!(u, union(2.5, 0.4, None));
+        assert_eq!(s.name(), "mlcp:t@0.4|ttc<2.5s");
+        let (_, u) = Policy::OrTtc(2.0)
+            .scorer(model(Some(capped)), None, None)
+            .unwrap();
+        assert_eq!(u, union(2.0, 0.3, None));
     }
 
     #[test]
@@ -360,6 +432,13 @@ mod tests {
         assert_eq!(Policy::check_ttc_lateral(None), Ok(None));
         assert!(Policy::check_ttc_lateral(Some(-1.0)).is_err());
         assert!(Policy::check_ttc_lateral(Some(f64::NAN)).is_err());
+        assert_eq!(
+            Policy::check_ttc_lateral(Some(f64::INFINITY)),
+            Ok(Some(f64::INFINITY))
+        );
+        assert_eq!(Policy::lateral(Some(f64::INFINITY), Some(1.5)), None);
+        assert_eq!(Policy::lateral(None, Some(1.5)), Some(1.5));
+        assert_eq!(Policy::lateral(Some(0.5), None), Some(0.5));
         assert!(Policy::check_union_threshold(Some(0.99)).is_ok());
         assert!(Policy::check_union_threshold(None).is_ok());
         assert!(Policy::check_union_threshold(Some(1.0))

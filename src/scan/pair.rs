@@ -156,7 +156,12 @@ pub fn scan_pair(
         }
         batch.flush(scorer, &mut grouper);
     }
-    let runs = grouper.finish();
+    let mut runs = grouper.finish();
+    if settings.start_substeps > 1 && !runs.is_empty() {
+        refine_starts(
+            &mut runs, road, traffic, ego, other, scorer, settings, batch, lo, threshold,
+        );
+    }
     let matched =
         contact.and_then(|tc| preceding_alert(&runs, tc, timing.lead_s, settings.merge_gap_s));
     let contact_verdict = contact.map(|tc| {
@@ -232,6 +237,77 @@ pub fn scan_pair(
         }
     }
     PairScan { events, n_windows }
+}
+
+/// [`ScanSettings::start_substeps`]: moves each run's start back by R/N while the window ending
+/// there fits in the pair's tracks (at or after `lo`), is in proximity and scores at or above
+/// `level`; then merges runs that the earlier starts brought within the merge gap.
+#[allow(clippy::too_many_arguments)]
+fn refine_starts(
+    runs: &mut Vec<super::events::AlertRun>,
+    road: &RoadFrame,
+    traffic: &Traffic,
+    ego: &ActorTrack,
+    other: &ActorTrack,
+    scorer: &dyn WindowScorer,
+    settings: &ScanSettings,
+    batch: &mut Batch,
+    lo: f64,
+    level: f64,
+) {
+    let n = settings.start_substeps;
+    let sub = scorer.timing().step_s / f64::from(n);
+    let nf = scorer.n_features();
+    for run in runs.iter_mut() {
+        for _ in 1..n {
+            let t = run.start_t - sub;
+            if t < lo - 1e-9 {
+                break;
+            }
+            let close = match (ego.at(t), other.at(t)) {
+                (Some(e), Some(o)) => in_proximity(road, &e, &o, settings),
+                _ => false,
+            };
+            if !close {
+                break;
+            }
+            batch.rows.clear();
+            batch.rows.resize(nf, 0.0);
+            if !scorer.features(road, traffic, ego, other, t, &mut batch.rows) {
+                break;
+            }
+            scorer.score_batch_sources(&batch.rows, level, &mut batch.scores, &mut batch.sources);
+            let (score, src) = (batch.scores[0], batch.sources[0]);
+            if score < level {
+                break;
+            }
+            run.start_t = t;
+            run.n_windows += 1;
+            run.source = run.source.or(src);
+            if score > run.peak_score {
+                run.peak_score = score;
+                run.peak_t = t;
+            }
+        }
+    }
+    batch.rows.clear();
+    let merge_gap = settings.merge_gap_s;
+    let mut merged: Vec<super::events::AlertRun> = Vec::with_capacity(runs.len());
+    for run in runs.drain(..) {
+        match merged.last_mut() {
+            Some(prev) if run.start_t - prev.end_t < merge_gap => {
+                prev.end_t = run.end_t;
+                prev.n_windows += run.n_windows;
+                prev.source = prev.source.or(run.source);
+                if run.peak_score > prev.peak_score {
+                    prev.peak_score = run.peak_score;
+                    prev.peak_t = run.peak_t;
+                }
+            }
+            _ => merged.push(run),
+        }
+    }
+    *runs = merged;
 }
 
 /// The fault evidence (a JSON object) with the contact's figures under `contact`.

@@ -106,6 +106,72 @@ fn cut_in_collision_is_detected_alerted_and_blamed() {
     assert!((r.distance_km - 30.0 * 8.0 / 1000.0).abs() < 1e-6);
 }
 
+/// `start_substeps`: an alert run starts up to (N − 1)/N · R earlier, at the earliest R/N point
+/// back from its grid start that still alerts, and nothing else changes (the same runs, ends and
+/// collisions). The scorer alerts within `near` metres, set between the distances at 3.2 and
+/// 3.3 s (the cut-in closes in), so on the R grid the run starts at 3.4 s and at R/2 at 3.3 s.
+#[test]
+fn alert_starts_are_refined_between_grid_points() {
+    let f = frame(&cut_in(), 0.05, 8.0);
+    let d = |t: f64| {
+        let (e, o) = (f.tracks()[0].at(t).unwrap(), f.tracks()[1].at(t).unwrap());
+        (o.x - e.x).hypot(o.y - e.y)
+    };
+    assert!(d(3.2) > d(3.3));
+    let near_m = (d(3.2) + d(3.3)) / 2.0;
+    let near = NearScorer::new(near_m);
+    let alerts = |r: &LogScan| -> Vec<Event> {
+        r.events
+            .iter()
+            .filter(|e| e.kind == EventKind::Alert)
+            .cloned()
+            .collect()
+    };
+    let lead = |r: &LogScan| {
+        r.events
+            .iter()
+            .find(|e| e.kind == EventKind::Collision)
+            .and_then(|e| e.lead_time_s)
+            .unwrap()
+    };
+    let grid = scan(&f, &near, &ScanSettings::default());
+    let a = alerts(&grid);
+    assert_eq!(a.len(), 1, "{a:#?}");
+    assert!((a[0].start_t - 3.4).abs() < 1e-9, "{a:#?}");
+    for n in [2, 4, 5] {
+        let st = ScanSettings {
+            start_substeps: n,
+            ..ScanSettings::default()
+        };
+        let fine = scan(&f, &near, &st);
+        let b = alerts(&fine);
+        assert_eq!(b.len(), 1, "{b:#?}");
+        assert_eq!(grid.n_collisions(), fine.n_collisions());
+        assert_eq!(a[0].end_t, b[0].end_t);
+        // The earliest point k·R/N back from 3.4 s (k < N) that is within `near`.
+        let sub = 0.2 / f64::from(n);
+        let mut want = a[0].start_t;
+        for k in 1..n {
+            let t = a[0].start_t - f64::from(k) * sub;
+            if d(t) >= near_m {
+                break;
+            }
+            want = t;
+        }
+        assert!(
+            (b[0].start_t - want).abs() < 1e-9,
+            "{n}: {b:#?} want {want}"
+        );
+        assert!(b[0].start_t < a[0].start_t, "{n}: the start moves");
+        assert!((lead(&fine) - lead(&grid) - (a[0].start_t - want)).abs() < 1e-9);
+    }
+    let st = ScanSettings {
+        start_substeps: 0,
+        ..ScanSettings::default()
+    };
+    assert!(st.validate().is_err());
+}
+
 #[test]
 fn safe_traffic_has_no_events() {
     let f = frame(

@@ -90,7 +90,10 @@ fn binary_alone_scans_with_the_built_in_model() {
         report["scans"][0]["model_sha256"],
         model_file_sha().as_str()
     );
-    assert_eq!(report["scans"][0]["model_name"], "default or TTC < 2.5 s");
+    assert_eq!(
+        report["scans"][0]["model_name"],
+        "default or TTC < 2.5 s (lateral 1.5 s)"
+    );
     assert_eq!(
         report["scans"][0]["model_data_sha256"],
         card["data"]["sha256"]
@@ -119,7 +122,10 @@ fn binary_alone_queries_with_the_built_in_model() {
         "{}",
         stdout(&o)
     );
-    assert!(report["scorer"].as_str().unwrap().contains("|ttc<2.5s"));
+    assert!(report["scorer"]
+        .as_str()
+        .unwrap()
+        .ends_with("|ttc<2.5s,lat1.5s"));
     let o = lone.run(&[
         "query",
         "logs/cut.csv",

@@ -169,6 +169,14 @@ fn bad_options_fail_with_a_message_naming_them() {
     let o = w.run(&["scan", "cut.csv", "--ttc", "2.5", "--threshold", "1.5"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("threshold"), "{}", stderr(&o));
+    // The TTC rule alone has no threshold: a valid one is refused too, not ignored.
+    let o = w.run(&["scan", "cut.csv", "--ttc", "2.5", "--threshold", "0.5"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("--threshold 0.5 with --ttc 2.5"),
+        "{}",
+        stderr(&o)
+    );
     let o = w.run(&["scan", "cut.csv", "--ttc=-1"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("--ttc"), "{}", stderr(&o));

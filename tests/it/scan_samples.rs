@@ -204,6 +204,7 @@ fn or_ttc_alerts_the_union_of_the_model_and_the_ttc_rule() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(w.path("u/summary.json")).unwrap()).unwrap();
     assert_eq!(summary["model_card"]["kind"], "or_ttc");
+    // `--or-ttc S` does not take the card's lateral cap.
     assert!(
         summary["scorer"].as_str().unwrap().ends_with("|ttc<2.5s"),
         "{summary}"
@@ -239,6 +240,16 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
     assert_eq!(summary["threshold"].as_f64(), Some(p));
     let stored = card["model"]["threshold"]["value"].as_f64().unwrap();
     assert_ne!(p, stored, "the policy's model threshold is its own");
+    // The bundled policy caps the TTC rule's lateral extrapolation; the summary says so.
+    let lateral = policy["ttc_lateral_s"].as_f64().expect("a lateral cap");
+    assert_eq!(card["ttc_lateral_s"].as_f64(), Some(lateral));
+    assert!(
+        summary["scorer"]
+            .as_str()
+            .unwrap()
+            .ends_with(&format!(",lat{lateral}s")),
+        "{summary}"
+    );
     let written_out = scan_events(
         &w,
         &csv,
@@ -248,9 +259,31 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
             &ttc_s.to_string(),
             "--threshold",
             &p.to_string(),
+            "--ttc-lateral",
+            &lateral.to_string(),
         ],
     );
     assert_eq!(default, written_out);
+    // `--ttc-lateral inf` lifts the stored cap: the union written out without one.
+    let uncapped = scan_events(&w, &csv, "i", &["--ttc-lateral", "inf"]);
+    let written_out = scan_events(
+        &w,
+        &csv,
+        "v",
+        &[
+            "--or-ttc",
+            &ttc_s.to_string(),
+            "--threshold",
+            &p.to_string(),
+        ],
+    );
+    assert_eq!(uncapped, written_out);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(w.path("i/summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["model_card"]["ttc_lateral_s"].is_null(),
+        "{summary}"
+    );
     let model_only = scan_events(&w, &csv, "m", &["--model-only"]);
     assert_ne!(alerts_of(&default), alerts_of(&model_only));
     // Each alert says which rule raised it; the model alone's are all the model's.
