@@ -76,7 +76,7 @@ pub struct EvalArgs {
     #[arg(long, value_name = "SECONDS")]
     pub ttc_lateral: Option<f64>,
     /// `transfer`: check each alert run's start every R/N seconds back (`scan
-    /// --start-substeps`), for every scorer.
+    /// --start-substeps`; default 2, 1: off), for every scorer.
     #[arg(long, value_name = "N")]
     pub start_substeps: Option<u32>,
     /// Which experiment to run.

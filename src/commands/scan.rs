@@ -73,7 +73,7 @@ pub struct ScanArgs {
     pub ttc_lateral: Option<f64>,
     /// Before each alert run's first window on the R grid (0.2 s), score the windows ending
     /// R/N, 2R/N, … earlier too and start the alert at the earliest that alerts, as a scan
-    /// every R/N would (1: off; at most 10).
+    /// every R/N would (default 2; 1: off, as before stop 29; at most 10).
     #[arg(long, value_name = "N")]
     pub start_substeps: Option<u32>,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).

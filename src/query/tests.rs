@@ -5,7 +5,7 @@
 use super::report::MomentKind;
 use super::*;
 use crate::scan::scripted::{frame, Script};
-use crate::scan::{scan_frame, EventKind, TtcRule};
+use crate::scan::{scan_frame, EventKind, TtcRule, WindowScorer};
 
 fn settings(sel: Selection) -> QuerySettings {
     QuerySettings::new(sel, FaultConfig::default())
@@ -223,10 +223,18 @@ fn timeline_scores_are_the_scans_scores_under_tracker_noise() {
                 "seed {seed}, event {}: {e:?}, timeline alerts {alerting:?}",
                 i + 1
             );
-            assert!(
-                alerting.iter().any(|t| (t - e.start_t).abs() < 1e-9),
-                "{what}"
-            );
+            // The timeline is on the R grid; the scan's alert may start up to a sub-step
+            // before its first grid window (`ScanSettings::start_substeps`).
+            let first = alerting
+                .iter()
+                .copied()
+                .find(|&t| t >= e.start_t - 1e-9)
+                .expect(&what);
+            let r_s = rule.timing().step_s;
+            assert!(first - e.start_t < r_s - 1e-9, "{what}");
+            let substep = r_s / f64::from(s.scan.start_substeps);
+            let back = (first - e.start_t) / substep;
+            assert!((back - back.round()).abs() < 1e-6, "{what}");
             assert!(
                 !alerting
                     .iter()

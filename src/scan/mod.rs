@@ -128,9 +128,10 @@ pub struct ScanSettings {
     /// Where an alert run starts on the R grid, the windows ending R/N, 2R/N, … before its
     /// first window are scored too, and the run starts at the earliest of them that alerts
     /// (back to the first that does not): an alert can start between grid points, as it would
-    /// in a scan every R/N, at the cost of a few windows per run. 1: off (`--start-substeps`).
+    /// in a scan every R/N, at the cost of a few windows per run. 1: off (`--start-substeps`);
+    /// default 2 (chosen on SUMO validation logs, README "Alert starts between grid points").
     /// Left out of the serialised settings when 1, so that shard manifests written before it
-    /// keep their settings id.
+    /// keep their settings id for a scan that gives what they recorded.
     #[serde(skip_serializing_if = "is_one")]
     pub start_substeps: u32,
     /// Collision check step (s).
@@ -157,7 +158,7 @@ impl Default for ScanSettings {
         ScanSettings {
             proximity: Proximity::default(),
             merge_gap_s: 1.0,
-            start_substeps: 1,
+            start_substeps: 2,
             contact_step_s: 0.05,
             batch_size: 512,
             threshold: None,

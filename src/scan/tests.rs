@@ -134,14 +134,19 @@ fn alert_starts_are_refined_between_grid_points() {
             .and_then(|e| e.lead_time_s)
             .unwrap()
     };
-    let grid = scan(&f, &near, &ScanSettings::default());
+    let off = ScanSettings {
+        start_substeps: 1,
+        ..ScanSettings::default()
+    };
+    let grid = scan(&f, &near, &off);
     let a = alerts(&grid);
     assert_eq!(a.len(), 1, "{a:#?}");
     assert!((a[0].start_t - 3.4).abs() < 1e-9, "{a:#?}");
+    assert_eq!(ScanSettings::default().start_substeps, 2, "the default");
     for n in [2, 4, 5] {
         let st = ScanSettings {
             start_substeps: n,
-            ..ScanSettings::default()
+            ..off.clone()
         };
         let fine = scan(&f, &near, &st);
         let b = alerts(&fine);

@@ -177,6 +177,15 @@ fn bad_options_fail_with_a_message_naming_them() {
         "{}",
         stderr(&o)
     );
+    for n in ["0", "11"] {
+        let o = w.run(&["scan", "cut.csv", "--ttc", "2.5", "--start-substeps", n]);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(
+            stderr(&o).contains(&format!("`start_substeps` = {n}")),
+            "{}",
+            stderr(&o)
+        );
+    }
     let o = w.run(&["scan", "cut.csv", "--ttc=-1"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("--ttc"), "{}", stderr(&o));

@@ -12,21 +12,26 @@ use std::sync::OnceLock;
 /// move it), run once for the tests that read it.
 fn ttc_events_csv() -> &'static str {
     static EVENTS: OnceLock<String> = OnceLock::new();
-    EVENTS.get_or_init(|| {
-        let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs");
-        let w = Workdir::new();
-        let o = w.run(&[
-            "-q",
-            "scan",
-            samples.to_str().unwrap(),
-            "--ttc",
-            "2.5",
-            "--out",
-            "out",
-        ]);
-        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-        std::fs::read_to_string(w.path("out/events.csv")).unwrap()
-    })
+    EVENTS.get_or_init(|| ttc_events_with(&[]))
+}
+
+/// `events.csv` of `scan sample_logs/ --ttc 2.5` with `extra` flags.
+fn ttc_events_with(extra: &[&str]) -> String {
+    let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs");
+    let w = Workdir::new();
+    let mut args = vec![
+        "-q",
+        "scan",
+        samples.to_str().unwrap(),
+        "--ttc",
+        "2.5",
+        "--out",
+        "out",
+    ];
+    args.extend_from_slice(extra);
+    let o = w.run(&args);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    std::fs::read_to_string(w.path("out/events.csv")).unwrap()
 }
 
 #[test]
@@ -323,19 +328,29 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
 /// The sample logs' events with the TTC rule (no model, so retraining cannot move them), every
 /// column, pinned to `tests/data/sample_events_ttc.csv`: speed work on the scan (road-frame
 /// searches, conditioning, contact tests) must not change a single figure. Regenerate the file
-/// only for a deliberate change of the method, and say why in the commit.
+/// only for a deliberate change of the method, and say why in the commit. The grid-only scan
+/// (`--start-substeps 1`, the default until stop 29) is pinned to `sample_events_ttc_grid.csv`,
+/// the file as it was before alert starts were refined: the refinement moves only alert starts
+/// (and the leads they give), so every other figure is the same in both.
 #[test]
 fn sample_log_events_with_the_ttc_rule_are_pinned() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let samples = root.join("sample_logs");
-    let got = ttc_events_csv();
     let prefix = format!("{}/", samples.display());
-    let got: Vec<String> = got.lines().map(|l| l.replacen(&prefix, "", 1)).collect();
-    let want = std::fs::read_to_string(root.join("tests/data/sample_events_ttc.csv")).unwrap();
-    let want: Vec<&str> = want.lines().collect();
-    assert_eq!(got.len(), want.len(), "{got:#?}");
-    for (g, w) in got.iter().zip(&want) {
-        assert_eq!(g, w);
+    for (got, file) in [
+        (ttc_events_csv().to_string(), "sample_events_ttc.csv"),
+        (
+            ttc_events_with(&["--start-substeps", "1"]),
+            "sample_events_ttc_grid.csv",
+        ),
+    ] {
+        let got: Vec<String> = got.lines().map(|l| l.replacen(&prefix, "", 1)).collect();
+        let want = std::fs::read_to_string(root.join("tests/data").join(file)).unwrap();
+        let want: Vec<&str> = want.lines().collect();
+        assert_eq!(got.len(), want.len(), "{file}: {got:#?}");
+        for (g, w) in got.iter().zip(&want) {
+            assert_eq!(g, w, "{file}");
+        }
     }
 }
 
