@@ -97,6 +97,17 @@ fn one_hour(c: &mut Criterion) {
             scan_frame(&log.frame, default_scorer.as_ref(), &settings, &fault).expect("scan")
         })
     });
+    // The same without refining alert starts between grid points (`--start-substeps 1`).
+    let grid = ScanSettings {
+        start_substeps: 1,
+        ..settings.clone()
+    };
+    g.bench_function("mcap_to_events_default_grid", |b| {
+        b.iter(|| {
+            let log = read_log(&bag, &ReadOptions::default()).expect("read bag");
+            scan_frame(&log.frame, default_scorer.as_ref(), &grid, &fault).expect("scan")
+        })
+    });
     g.bench_function("synthetic_traffic_mcap_to_events_mlcp", |b| {
         b.iter(|| {
             let log = read_log(&light_bag, &ReadOptions::default()).expect("read bag");

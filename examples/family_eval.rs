@@ -1,4 +1,4 @@
-//! Scores a model and the TTC rule on fresh logs of every scripted training family
+//! Scores a model (alone and by its card's alert policy) and the TTC rule on fresh logs of every scripted training family
 //! (`mlcp_audit::sim::families`), family by family: collisions alerted ≥ 1 s and ≥ 3 s ahead
 //! with the mean lead and fault accuracy, near misses alerted, and false alerts per hour on the
 //! families that neither collide nor nearly do (close passes, ordinary and dense traffic,
@@ -18,7 +18,7 @@ use mlcp_audit::fault::FaultConfig;
 use mlcp_audit::frame::TrajectoryFrame;
 use mlcp_audit::mlcp::ModelSource;
 use mlcp_audit::scan::evaluate::{evaluate, EvalReport, KnownTruth};
-use mlcp_audit::scan::{MlcpScorer, ScanSettings, TtcRule, WindowScorer};
+use mlcp_audit::scan::{MlcpScorer, Policy, ScanSettings, TtcRule, WindowScorer};
 use mlcp_audit::sim::families::{simulate_family, Family, FamilyLog};
 use mlcp_audit::sim::BehaviourSpace;
 use rayon::prelude::*;
@@ -126,26 +126,34 @@ fn main() -> anyhow::Result<()> {
         .par_iter()
         .filter_map(|&(f, s)| simulate_family(f, s, &space))
         .collect();
-    let loaded = o
-        .model
-        .load()
-        .with_context(|| format!("loading {}", o.model))?;
-    let mlcp = MlcpScorer::new(loaded.model);
+    let load = || {
+        o.model
+            .load()
+            .with_context(|| format!("loading {}", o.model))
+    };
+    let mlcp = MlcpScorer::new(load()?.model);
+    // What `scan` runs by default: the card's alert policy (the model alone without one).
+    let (policy, _) = Policy::Stored
+        .scorer(load()?.model, None, None)
+        .map_err(anyhow::Error::msg)?;
     let ttc = TtcRule::default();
     let (settings, fault) = (ScanSettings::default(), FaultConfig::default());
-    let scorers: [&dyn WindowScorer; 2] = [&mlcp, &ttc];
+    let scorers: [&dyn WindowScorer; 3] = [&mlcp, policy.as_ref(), &ttc];
     let mut md = format!(
         "Fresh family logs: up to {} per family (seeds from {SEED_BASE}; {} logs drawn), \
-         model {}, the TTC rule at {} s.\n\nCollision families: recall >= 1 s / >= 3 s \
-         (alerted >= 1 s / collisions), mean lead of the alerted, fault accuracy. Near misses: \
-         logs alerted. The other families: false alerts per hour.\n\n\
-         | family | logs | {} | {} |\n|---|---|---|---|\n",
+         model {} alone and by its card's alert policy, the TTC rule at {} s; scan settings \
+         as `scan`'s defaults (alert starts refined every {} s).\n\nCollision families: \
+         recall >= 1 s / >= 3 s (alerted >= 1 s / collisions), mean lead of the alerted, fault \
+         accuracy. Near misses: logs alerted. The other families: false alerts per hour.\n\n\
+         | family | logs | {} | {} | {} |\n|---|---|---|---|---|\n",
         o.per_family,
         logs.len(),
         o.model.label(),
         ttc.ttc_s,
+        ttc.timing().step_s / f64::from(settings.start_substeps),
         scorers[0].name(),
         scorers[1].name(),
+        scorers[2].name(),
     );
     let mut json = Vec::new();
     for fam in Family::ALL {
@@ -165,11 +173,12 @@ fn main() -> anyhow::Result<()> {
             .collect::<Result<Vec<_>, _>>()?;
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} |",
             fam.name(),
             items.len(),
             cell(&reports[0]),
-            cell(&reports[1])
+            cell(&reports[1]),
+            cell(&reports[2])
         );
         json.push(serde_json::json!({ "family": fam.name(), "reports": reports }));
     }
