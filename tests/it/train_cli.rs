@@ -352,6 +352,89 @@ fn threshold_folds_sets_the_threshold_on_every_train_and_calibration_negative() 
 /// `--threshold P` stores P instead of the conformal threshold; the card says where it came
 /// from, keeps the conformal value it replaced, and reports the false-alert rates at P. The
 /// forest is the same as without the flag (the same seed), and the model scores at P.
+/// `--or-ttc S --or-ttc-threshold P [--or-ttc-lateral L]` stores an alert policy on the card
+/// (the forest is the same), the card's reproduce command and markdown say so, and bad or
+/// incomplete values are refused before training.
+#[test]
+fn an_alert_policy_is_stored_on_the_card() {
+    let work = tempfile::tempdir().unwrap();
+    let plain = trained(&work.path().join("plain.mlcp"), &["--trees", "10"]);
+    assert!(plain.card().alert_policy.is_none());
+    let out = work.path().join("policy.mlcp");
+    let flags = [
+        "--trees",
+        "10",
+        "--or-ttc",
+        "2",
+        "--or-ttc-threshold",
+        "0.35",
+        "--or-ttc-lateral",
+        "1",
+    ];
+    let m = trained(&out, &flags);
+    assert_eq!(m.forest(), plain.forest(), "the same forest");
+    assert_eq!(
+        m.threshold(),
+        plain.threshold(),
+        "the model alone's threshold"
+    );
+    let a = m.card().alert_policy.clone().expect("a policy");
+    assert_eq!(
+        (a.ttc_s, a.threshold, a.ttc_lateral_s),
+        (2.0, 0.35, Some(1.0))
+    );
+    assert!(
+        m.card()
+            .command
+            .ends_with(" --or-ttc 2 --or-ttc-threshold 0.35 --or-ttc-lateral 1"),
+        "{}",
+        m.card().command
+    );
+    let md = std::fs::read_to_string(work.path().join("policy.card.md")).unwrap();
+    assert!(md.contains("## Alert policy"), "{md}");
+    assert!(md.contains("for at most **1 s** of it"), "{md}");
+    // Without the cap the policy has none.
+    let m = trained(
+        &work.path().join("uncapped.mlcp"),
+        &[
+            "--trees",
+            "10",
+            "--or-ttc",
+            "2",
+            "--or-ttc-threshold",
+            "0.35",
+        ],
+    );
+    assert_eq!(m.card().alert_policy.as_ref().unwrap().ttc_lateral_s, None);
+    fails_with(
+        &[
+            "--or-ttc",
+            "2",
+            "--or-ttc-threshold",
+            "0.35",
+            "--or-ttc-lateral=-1",
+        ],
+        "--or-ttc-lateral must be a non-negative number of seconds",
+    );
+    fails_with(
+        &["--or-ttc", "2", "--or-ttc-threshold", "1"],
+        "--or-ttc-threshold must be a score in [0, 1)",
+    );
+    fails_with(
+        &["--or-ttc", "0", "--or-ttc-threshold", "0.3"],
+        "--or-ttc 0",
+    );
+    // Each needs --or-ttc (and --or-ttc the threshold): a usage error.
+    for extra in [
+        &["--or-ttc-lateral", "1"][..],
+        &["--or-ttc-threshold", "0.3"][..],
+        &["--or-ttc", "2"][..],
+    ] {
+        let o = train(&work.path().join("x.mlcp"), extra);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+    }
+}
+
 #[test]
 fn a_fixed_threshold_is_stored_and_the_card_says_so() {
     let work = tempfile::tempdir().unwrap();
