@@ -1,5 +1,5 @@
 //! The scan configuration file (`--scan-config`, `configs/scan.toml`): which classes are
-//! scanned, track conditioning, contact versus collision, and the ego's geometry. Every key is
+//! scanned, how alert starts are refined, track conditioning, contact versus collision, and the ego's geometry. Every key is
 //! optional; the defaults are the built-in ones.
 
 use super::contact::ContactConfig;
@@ -16,6 +16,8 @@ use thiserror::Error;
 pub struct ScanConfig {
     /// Classes of the other actors that are scanned.
     pub classes: Vec<ObjectClass>,
+    /// [`ScanSettings::start_substeps`] (`--start-substeps` overrides it).
+    pub start_substeps: u32,
     pub conditioning: ConditionConfig,
     pub contact: ContactConfig,
     /// The ego's box and the pose's reference point.
@@ -26,6 +28,7 @@ impl Default for ScanConfig {
     fn default() -> Self {
         ScanConfig {
             classes: ObjectClass::VEHICLES.to_vec(),
+            start_substeps: ScanSettings::default().start_substeps,
             conditioning: ConditionConfig::default(),
             contact: ContactConfig::default(),
             vehicle: VehicleGeometry::default(),
@@ -87,6 +90,7 @@ impl ScanConfig {
     /// Puts the file's settings into `s`.
     pub fn apply(&self, s: &mut ScanSettings) {
         s.classes = self.classes.clone();
+        s.start_substeps = self.start_substeps;
         s.conditioning = ConditionConfig {
             ego: self.vehicle,
             ..self.conditioning
@@ -160,6 +164,14 @@ mod tests {
         assert!(parse_classes("car,,bus").is_err());
     }
 
+    /// `configs/scan.toml` documents the built-in defaults: it must load to exactly them.
+    #[test]
+    fn the_documented_file_is_the_defaults() {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scan.toml");
+        let c = ScanConfig::load(&p).unwrap();
+        assert_eq!(c, ScanConfig::default());
+    }
+
     #[test]
     fn the_file_is_checked_and_names_itself() {
         let dir = std::env::temp_dir().join(format!("mlcp-scan-config-{}", std::process::id()));
@@ -177,6 +189,16 @@ mod tests {
         std::fs::write(&p, "[conditioning]\nmax_gap_s = -1\n").unwrap();
         let e = ScanConfig::load(&p).unwrap_err().to_string();
         assert!(e.contains("scan.toml") && e.contains("max_gap_s"), "{e}");
+        std::fs::write(&p, "start_substeps = 4\n").unwrap();
+        let mut s = ScanSettings::default();
+        ScanConfig::load(&p).unwrap().apply(&mut s);
+        assert_eq!(s.start_substeps, 4);
+        std::fs::write(&p, "start_substeps = 0\n").unwrap();
+        let e = ScanConfig::load(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("scan.toml") && e.contains("start_substeps"),
+            "{e}"
+        );
         std::fs::write(&p, "classes = [\"tram\"]\n").unwrap();
         let e = ScanConfig::load(&p).unwrap_err().to_string();
         assert!(e.contains("scan.toml"), "{e}");
