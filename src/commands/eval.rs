@@ -79,6 +79,10 @@ pub struct EvalArgs {
     /// --start-substeps`; default 2, 1: off), for every scorer.
     #[arg(long, value_name = "N")]
     pub start_substeps: Option<u32>,
+    /// `transfer`: the TTC rule (beside the model, in its sweep, and in a union) extrapolates
+    /// accelerations (`scan --ttc-accel`).
+    #[arg(long)]
+    pub ttc_accel: bool,
     /// Which experiment to run.
     #[arg(long, value_enum, default_value = "all")]
     pub experiment: Experiment,
@@ -279,7 +283,7 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
     let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
     let (scorer, _) = policy
-        .scorer(model, lateral, None)
+        .scorer_with(model, lateral, args.ttc_accel, None)
         .map_err(anyhow::Error::msg)?;
     // The TTC rule beside the model is `scan --ttc`'s: capped only by the flag, not by the
     // card's policy.
@@ -293,6 +297,7 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     );
     let sweep = Sweep {
         start_substeps,
+        ttc_accel: args.ttc_accel,
         ttc_lateral_s: Policy::lateral(lateral, None),
         ..Sweep::default()
     };

@@ -76,6 +76,10 @@ pub struct ScanArgs {
     /// every R/N would (default 2; 1: off, as before stop 29; at most 10).
     #[arg(long, value_name = "N")]
     pub start_substeps: Option<u32>,
+    /// The time-to-collision rule (alone or in a union) extrapolates each vehicle with its
+    /// acceleration along its path (a braking car slows to a stop), not at constant velocity.
+    #[arg(long, conflicts_with = "model_only")]
+    pub ttc_accel: bool,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).
     #[arg(long, value_name = "LOCATION", default_value = "reports/scan")]
     pub out: String,
@@ -132,6 +136,7 @@ impl ScanArgs {
             model_only: false,
             ttc_lateral: None,
             start_substeps: None,
+            ttc_accel: false,
             out,
             shard: None,
             ego: None,
@@ -171,9 +176,13 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
         if let Some(l) = lateral_s {
             card["ttc_lateral_s"] = serde_json::json!(l);
         }
+        if args.ttc_accel {
+            card["ttc_accel"] = serde_json::json!(true);
+        }
         let rule = TtcRule {
             ttc_s,
             lateral_s,
+            accel: args.ttc_accel,
             ..TtcRule::default()
         };
         return Ok(ScorerChoice {
@@ -183,13 +192,20 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
         });
     }
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
-    model_scorer(args.model.as_deref(), policy, lateral, args.threshold)
+    model_scorer(
+        args.model.as_deref(),
+        policy,
+        lateral,
+        args.ttc_accel,
+        args.threshold,
+    )
 }
 
 fn model_scorer(
     path: Option<&Path>,
     policy: Policy,
     ttc_lateral: Option<f64>,
+    ttc_accel: bool,
     threshold: Option<f64>,
 ) -> anyhow::Result<ScorerChoice> {
     let source = ModelSource::resolve(path);
@@ -209,13 +225,16 @@ fn model_scorer(
         .with_context(|| format!("loading the model: {source}"))?;
     let mut card = serde_json::to_value(loaded.model.card())?;
     let (scorer, union) = policy
-        .scorer(loaded.model, ttc_lateral, threshold)
+        .scorer_with(loaded.model, ttc_lateral, ttc_accel, threshold)
         .map_err(anyhow::Error::msg)?;
     if let Some(u) = union {
         card = serde_json::json!({
             "kind": "or_ttc", "ttc_s": u.ttc_s, "threshold": u.threshold,
             "ttc_lateral_s": u.lateral_s, "model": card
         });
+        if ttc_accel {
+            card["ttc_accel"] = serde_json::json!(true);
+        }
     }
     Ok(ScorerChoice {
         scorer,

@@ -245,6 +245,8 @@ pub struct Sweep {
     pub ttc_lateral_s: Option<f64>,
     /// [`ScanSettings::start_substeps`] for every scorer (`--start-substeps`).
     pub start_substeps: u32,
+    /// [`TtcRule::accel`] (`--ttc-accel`).
+    pub ttc_accel: bool,
 }
 
 impl Default for Sweep {
@@ -255,6 +257,7 @@ impl Default for Sweep {
             ttc_default_s: 2.5,
             ttc_lateral_s: None,
             start_substeps: ScanSettings::default().start_substeps,
+            ttc_accel: false,
         }
     }
 }
@@ -290,6 +293,7 @@ pub fn choose_threshold(
     let ttc = TtcRule {
         ttc_s: sweep.ttc_default_s,
         lateral_s: sweep.ttc_lateral_s,
+        accel: sweep.ttc_accel,
         ..TtcRule::default()
     };
     let rate = score(logs, &truths, &ttc, sweep.ttc_default_s, &base, fault)?
@@ -348,6 +352,7 @@ pub fn run(
     let ttc = |h: f64| TtcRule {
         ttc_s: h,
         lateral_s: sweep.ttc_lateral_s,
+        accel: sweep.ttc_accel,
         ..TtcRule::default()
     };
     let m = score(
@@ -441,6 +446,7 @@ mod tests {
             ttc_default_s: 2.5,
             ttc_lateral_s: None,
             start_substeps: ScanSettings::default().start_substeps,
+            ttc_accel: false,
         };
         let labels = Labels {
             part: "validation",
@@ -480,6 +486,7 @@ mod tests {
             ttc_default_s: 2.5,
             ttc_lateral_s: None,
             start_substeps: ScanSettings::default().start_substeps,
+            ttc_accel: false,
         };
         let labels = Labels {
             part: "reported",

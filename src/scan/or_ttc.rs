@@ -100,6 +100,18 @@ impl Policy {
         ttc_lateral: Option<f64>,
         threshold: Option<f64>,
     ) -> Result<PolicyScorer, String> {
+        self.scorer_with(model, ttc_lateral, false, threshold)
+    }
+
+    /// [`Policy::scorer`], the union's TTC rule also extrapolating accelerations when
+    /// `ttc_accel` (`--ttc-accel`; [`TtcRule::accel`]).
+    pub fn scorer_with(
+        self,
+        model: Mlcp,
+        ttc_lateral: Option<f64>,
+        ttc_accel: bool,
+        threshold: Option<f64>,
+    ) -> Result<PolicyScorer, String> {
         let stored = model.card().alert_policy.clone();
         let model_threshold = model.threshold();
         let inner: Box<dyn WindowScorer> = Box::new(MlcpScorer::new(model));
@@ -110,7 +122,9 @@ impl Policy {
         };
         Policy::check_union_threshold(threshold)?;
         let lateral_s = Policy::lateral(ttc_lateral, stored_lateral);
-        let mut union = OrTtc::new(inner, ttc_s).with_ttc_lateral(lateral_s);
+        let mut union = OrTtc::new(inner, ttc_s)
+            .with_ttc_lateral(lateral_s)
+            .with_ttc_accel(ttc_accel);
         if let Some(p) = threshold.or(union_threshold) {
             union = union.with_threshold(p);
         }
@@ -167,6 +181,11 @@ impl OrTtc {
     /// The union with its TTC rule's lateral motion extrapolated for at most `l` seconds.
     pub fn with_ttc_lateral(mut self, l: Option<f64>) -> OrTtc {
         self.ttc.lateral_s = l;
+        self
+    }
+    /// The union with its TTC rule extrapolating accelerations ([`TtcRule::accel`]).
+    pub fn with_ttc_accel(mut self, accel: bool) -> OrTtc {
+        self.ttc.accel = accel;
         self
     }
     /// The union with the model alerting above `p` instead of at its own threshold.

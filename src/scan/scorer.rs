@@ -147,6 +147,9 @@ pub struct TtcRule {
     pub scan_step_s: f64,
     /// How long the relative lateral motion is extrapolated (s); `None`: the whole horizon.
     pub lateral_s: Option<f64>,
+    /// Extrapolate each vehicle with its acceleration along its velocity, not at constant
+    /// velocity (`--ttc-accel`): a braking vehicle slows down to a stop and stays there.
+    pub accel: bool,
 }
 
 impl Default for TtcRule {
@@ -156,8 +159,39 @@ impl Default for TtcRule {
             step_s: 0.05,
             scan_step_s: 0.2,
             lateral_s: None,
+            accel: false,
         }
     }
+}
+
+/// How far a vehicle at speed `v` (m/s) with acceleration `a` (m/s²) along its path travels in
+/// `dt` seconds, never backwards: a braking vehicle stops and stays.
+#[inline]
+fn travelled(v: f64, a: f64, dt: f64) -> f64 {
+    if a < 0.0 && v + a * dt < 0.0 {
+        // Stops at t = −v / a.
+        -0.5 * v * v / a
+    } else {
+        v * dt + 0.5 * a * dt * dt
+    }
+}
+
+/// The displacement of `s` after `dt` seconds: at constant velocity, or (`accel`) along its
+/// velocity with its acceleration along it ([`travelled`]).
+#[inline]
+fn displacement(s: &Sample, dt: f64, accel: bool) -> (f64, f64) {
+    if !accel {
+        return (s.vx * dt, s.vy * dt);
+    }
+    let v = s.vx.hypot(s.vy);
+    if !(v > 1e-9) {
+        return (0.0, 0.0);
+    }
+    let (ux, uy) = (s.vx / v, s.vy / v);
+    let a = s.ax * ux + s.ay * uy;
+    let a = if a.is_finite() { a } else { 0.0 };
+    let d = travelled(v, a, dt);
+    (ux * d, uy * d)
 }
 
 /// Whether a relative position `p` moving at `v` for `len` seconds comes within `reach`.
@@ -195,6 +229,7 @@ fn circles_meet(ego: &Sample, other: &Sample, cap: f64, horizon: f64, w: (f64, f
             ))
 }
 
+#[cfg(test)]
 fn obb_at(s: &Sample, dt: f64) -> Obb {
     Obb::new(s.x + s.vx * dt, s.y + s.vy * dt, s.yaw, s.length, s.width)
 }
@@ -215,21 +250,25 @@ impl TtcRule {
             }
             _ => (0.0, 0.0, 0.0, horizon),
         };
-        if !circles_meet(ego, other, cap, horizon, (nx * vl, ny * vl)) {
+        // The prefilter assumes constant velocities.
+        if !self.accel && !circles_meet(ego, other, cap, horizon, (nx * vl, ny * vl)) {
             return f64::INFINITY;
         }
         (0..=n)
             .map(|k| k as f64 * self.step_s)
             .find(|&dt| {
                 let back = (dt - cap).max(0.0) * vl;
+                let (odx, ody) = displacement(other, dt, self.accel);
+                let (edx, edy) = displacement(ego, dt, self.accel);
                 let o = Obb::new(
-                    other.x + other.vx * dt - nx * back,
-                    other.y + other.vy * dt - ny * back,
+                    other.x + odx - nx * back,
+                    other.y + ody - ny * back,
                     other.yaw,
                     other.length,
                     other.width,
                 );
-                obb_at(ego, dt).overlaps(&o)
+                let e = Obb::new(ego.x + edx, ego.y + edy, ego.yaw, ego.length, ego.width);
+                e.overlaps(&o)
             })
             .unwrap_or(f64::INFINITY)
     }
@@ -237,9 +276,10 @@ impl TtcRule {
 
 impl WindowScorer for TtcRule {
     fn name(&self) -> String {
+        let accel = if self.accel { ",accel" } else { "" };
         match self.lateral_s {
-            Some(l) => format!("ttc<{:.1}s,lat{l}s", self.ttc_s),
-            None => format!("ttc<{:.1}s", self.ttc_s),
+            Some(l) => format!("ttc<{:.1}s,lat{l}s{accel}", self.ttc_s),
+            None => format!("ttc<{:.1}s{accel}", self.ttc_s),
         }
     }
     fn timing(&self) -> WindowTiming {
