@@ -6,7 +6,8 @@
 # The default alert policy, the model at 0.4 or the TTC rule at 2.5 s, was chosen on the same
 # validation logs (selection_rule.md, stop 28) and is stored on the card too, with the TTC
 # rule's lateral cap of 1.5 s (chosen on validation at 16:01 and tested once on the third
-# hold-outs, stop 28; adopted in stop 29).
+# hold-outs, stop 28; adopted in stop 29) and its extrapolation of accelerations (chosen on
+# validation in stop 29, rule log 18:25-18:28).
 # Usage: scripts/rebuild_model.sh [DATA_DIR]   (default data/gen-default; gitignored)
 set -eu
 cd "$(dirname "$0")/.."
@@ -17,4 +18,4 @@ rm -rf "$data"
 "$bin" generate --seed 0 --scenarios 60 --out "$data"
 "$bin" train --data "$data" --out models/default.mlcp --seed 0 --max-depth 16 --min-samples-leaf 10 \
     --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.05 --threshold 0.3 \
-    --or-ttc 2.5 --or-ttc-threshold 0.4 --or-ttc-lateral 1.5
+    --or-ttc 2.5 --or-ttc-threshold 0.4 --or-ttc-lateral 1.5 --or-ttc-accel

@@ -80,9 +80,13 @@ pub struct EvalArgs {
     #[arg(long, value_name = "N")]
     pub start_substeps: Option<u32>,
     /// `transfer`: the TTC rule (beside the model, in its sweep, and in a union) extrapolates
-    /// accelerations (`scan --ttc-accel`).
-    #[arg(long)]
+    /// accelerations (`scan --ttc-accel`). Without it, only the card's policy does so in the
+    /// union; the rule beside the model keeps constant velocities.
+    #[arg(long, conflicts_with = "no_ttc_accel")]
     pub ttc_accel: bool,
+    /// `transfer`: the card's policy's TTC rule extrapolates at constant velocity.
+    #[arg(long)]
+    pub no_ttc_accel: bool,
     /// Which experiment to run.
     #[arg(long, value_enum, default_value = "all")]
     pub experiment: Experiment,
@@ -283,7 +287,12 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
     let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
     let (scorer, _) = policy
-        .scorer_with(model, lateral, args.ttc_accel, None)
+        .scorer_with(
+            model,
+            lateral,
+            super::scan::accel_flag(args.ttc_accel, args.no_ttc_accel),
+            None,
+        )
         .map_err(anyhow::Error::msg)?;
     // The TTC rule beside the model is `scan --ttc`'s: capped only by the flag, not by the
     // card's policy.

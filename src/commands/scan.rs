@@ -78,8 +78,12 @@ pub struct ScanArgs {
     pub start_substeps: Option<u32>,
     /// The time-to-collision rule (alone or in a union) extrapolates each vehicle with its
     /// acceleration along its path (a braking car slows to a stop), not at constant velocity.
-    #[arg(long, conflicts_with = "model_only")]
+    /// The bundled card's alert policy does so already; `--no-ttc-accel` sets that aside.
+    #[arg(long, conflicts_with_all = ["model_only", "no_ttc_accel"])]
     pub ttc_accel: bool,
+    /// The card's alert policy's TTC rule extrapolates at constant velocity (as before stop 29).
+    #[arg(long, conflicts_with = "model_only")]
+    pub no_ttc_accel: bool,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).
     #[arg(long, value_name = "LOCATION", default_value = "reports/scan")]
     pub out: String,
@@ -137,6 +141,7 @@ impl ScanArgs {
             ttc_lateral: None,
             start_substeps: None,
             ttc_accel: false,
+            no_ttc_accel: false,
             out,
             shard: None,
             ego: None,
@@ -196,7 +201,7 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
         args.model.as_deref(),
         policy,
         lateral,
-        args.ttc_accel,
+        accel_flag(args.ttc_accel, args.no_ttc_accel),
         args.threshold,
     )
 }
@@ -205,7 +210,7 @@ fn model_scorer(
     path: Option<&Path>,
     policy: Policy,
     ttc_lateral: Option<f64>,
-    ttc_accel: bool,
+    ttc_accel: crate::scan::or_ttc::AccelFlag,
     threshold: Option<f64>,
 ) -> anyhow::Result<ScorerChoice> {
     let source = ModelSource::resolve(path);
@@ -232,7 +237,7 @@ fn model_scorer(
             "kind": "or_ttc", "ttc_s": u.ttc_s, "threshold": u.threshold,
             "ttc_lateral_s": u.lateral_s, "model": card
         });
-        if ttc_accel {
+        if u.accel {
             card["ttc_accel"] = serde_json::json!(true);
         }
     }
@@ -241,6 +246,15 @@ fn model_scorer(
         model: Some((source.label(), loaded.sha256)),
         card,
     })
+}
+
+/// `--ttc-accel` / `--no-ttc-accel` (clap keeps them apart).
+pub(super) fn accel_flag(on: bool, off: bool) -> crate::scan::or_ttc::AccelFlag {
+    match (on, off) {
+        (true, _) => Some(true),
+        (_, true) => Some(false),
+        _ => None,
+    }
 }
 
 /// Stack of each scan worker thread.

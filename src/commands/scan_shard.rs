@@ -117,6 +117,9 @@ fn ids(
         // As text: JSON has no infinity (`inf` is no cap).
         key["ttc_lateral"] = serde_json::json!(l.to_string());
     }
+    if let Some(a) = super::scan::accel_flag(args.ttc_accel, args.no_ttc_accel) {
+        key["ttc_accel"] = serde_json::json!(a);
+    }
     let settings = format!(
         "xxh3:{:016x}",
         xxhash_rust::xxh3::xxh3_64(key.to_string().as_bytes())

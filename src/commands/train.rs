@@ -125,6 +125,11 @@ pub struct TrainArgs {
     /// replaces it at scan time).
     #[arg(long, value_name = "SECONDS", requires = "or_ttc")]
     pub or_ttc_lateral: Option<f64>,
+    /// With --or-ttc: the policy's TTC rule extrapolates each vehicle with its acceleration
+    /// along its path, not at constant velocity (`scan --ttc-accel`; `scan --no-ttc-accel`
+    /// sets it aside).
+    #[arg(long, requires = "or_ttc")]
+    pub or_ttc_accel: bool,
 }
 
 /// Hyperparameters a `--config` TOML file may set.
@@ -217,6 +222,9 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     }
     if let Some(l) = args.or_ttc_lateral {
         c.push_str(&format!(" --or-ttc-lateral {l}"));
+    }
+    if args.or_ttc_accel {
+        c.push_str(" --or-ttc-accel");
     }
     if !args.ablate.is_empty() {
         let names: Vec<&str> = args.ablate.iter().map(|n| n.trim()).collect();
@@ -495,11 +503,13 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
                 ttc_s,
                 threshold,
                 ttc_lateral_s: args.or_ttc_lateral,
+                ttc_accel: args.or_ttc_accel,
                 method: format!(
-                    "given by `train --or-ttc {ttc_s} --or-ttc-threshold {threshold}{}`, chosen outside training (e.g. on validation logs)",
+                    "given by `train --or-ttc {ttc_s} --or-ttc-threshold {threshold}{}{}`, chosen outside training (e.g. on validation logs)",
                     args.or_ttc_lateral
                         .map(|l| format!(" --or-ttc-lateral {l}"))
-                        .unwrap_or_default()
+                        .unwrap_or_default(),
+                    if args.or_ttc_accel { " --or-ttc-accel" } else { "" }
                 ),
             }),
         recipe: crate::mlcp::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {

@@ -64,6 +64,10 @@ pub struct AlertPolicy {
     /// the whole horizon.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ttc_lateral_s: Option<f64>,
+    /// The TTC rule extrapolates accelerations, not constant velocities (`train
+    /// --or-ttc-accel`; `scan --ttc-accel`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub ttc_accel: bool,
     /// How the policy was chosen (given by `train`, from outside training).
     pub method: String,
 }
@@ -307,6 +311,14 @@ impl ModelCard {
                     "at constant velocity, the other's motion across the ego's heading for at most **{l} s** of it"
                 ),
                 None => "at constant velocity".into(),
+            };
+            let motion = if a.ttc_accel {
+                motion.replace(
+                    "at constant velocity",
+                    "each vehicle extrapolated with its acceleration along its path (a braking one stops)",
+                )
+            } else {
+                motion
             };
             let _ = writeln!(
                 s,

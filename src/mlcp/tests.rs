@@ -120,6 +120,7 @@ fn the_card_states_its_alert_policy_and_which_negatives_set_the_threshold() {
         ttc_s: 2.5,
         threshold: 0.4,
         ttc_lateral_s: None,
+        ttc_accel: false,
         method: "given by `train --or-ttc 2.5 --or-ttc-threshold 0.4`".into(),
     });
     card.threshold.negatives = Some("out-of-fold negatives".into());

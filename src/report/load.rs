@@ -211,10 +211,23 @@ fn read_summary(dir: &Path, has_traces: bool) -> Result<ScanInfo, ReportError> {
                 v.pointer("/model_card/ttc_s")
                     .and_then(|x| x.as_f64())
                     .unwrap_or(f64::NAN),
-                v.pointer("/model_card/ttc_lateral_s")
-                    .and_then(|x| x.as_f64())
-                    .map(|l| format!(" (lateral {l} s)"))
-                    .unwrap_or_default()
+                {
+                    let mut how = Vec::new();
+                    if let Some(l) = v
+                        .pointer("/model_card/ttc_lateral_s")
+                        .and_then(|x| x.as_f64())
+                    {
+                        how.push(format!("lateral {l} s"));
+                    }
+                    if v.pointer("/model_card/ttc_accel").and_then(|x| x.as_bool()) == Some(true) {
+                        how.push("with accelerations".to_string());
+                    }
+                    if how.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({})", how.join(", "))
+                    }
+                }
             ),
             _ => card_kind,
         },

@@ -15,7 +15,8 @@ use crate::mlcp::Mlcp;
 use crate::road::RoadFrame;
 use std::cell::RefCell;
 
-/// How a union alerts: the TTC rule's horizon and lateral cap, and the model's threshold.
+/// How a union alerts: the TTC rule's horizon, lateral cap and motion model, and the model's
+/// threshold.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Union {
     pub ttc_s: f64,
@@ -23,7 +24,13 @@ pub struct Union {
     pub threshold: f64,
     /// [`TtcRule::lateral_s`].
     pub lateral_s: Option<f64>,
+    /// [`TtcRule::accel`].
+    pub accel: bool,
 }
+
+/// `--ttc-accel` / `--no-ttc-accel`: whether the TTC rule extrapolates accelerations, when a
+/// flag says so; `None` leaves it to the card's policy (none: constant velocity).
+pub type AccelFlag = Option<bool>;
 
 /// A policy's scorer, and how it alerts when it is a union.
 pub type PolicyScorer = (Box<dyn WindowScorer>, Option<Union>);
@@ -100,31 +107,33 @@ impl Policy {
         ttc_lateral: Option<f64>,
         threshold: Option<f64>,
     ) -> Result<PolicyScorer, String> {
-        self.scorer_with(model, ttc_lateral, false, threshold)
+        self.scorer_with(model, ttc_lateral, None, threshold)
     }
 
-    /// [`Policy::scorer`], the union's TTC rule also extrapolating accelerations when
-    /// `ttc_accel` (`--ttc-accel`; [`TtcRule::accel`]).
+    /// [`Policy::scorer`] with the `--ttc-accel` / `--no-ttc-accel` flag ([`AccelFlag`]): the
+    /// union's TTC rule extrapolates accelerations ([`TtcRule::accel`]) when the flag says so,
+    /// else when the card's policy does (`--or-ttc S` has none).
     pub fn scorer_with(
         self,
         model: Mlcp,
         ttc_lateral: Option<f64>,
-        ttc_accel: bool,
+        ttc_accel: AccelFlag,
         threshold: Option<f64>,
     ) -> Result<PolicyScorer, String> {
         let stored = model.card().alert_policy.clone();
         let model_threshold = model.threshold();
         let inner: Box<dyn WindowScorer> = Box::new(MlcpScorer::new(model));
-        let (ttc_s, union_threshold, stored_lateral) = match (self, stored) {
+        let (ttc_s, union_threshold, stored_lateral, stored_accel) = match (self, stored) {
             (Policy::ModelOnly, _) | (Policy::Stored, None) => return Ok((inner, None)),
-            (Policy::Stored, Some(a)) => (a.ttc_s, Some(a.threshold), a.ttc_lateral_s),
-            (Policy::OrTtc(s), _) => (s, None, None),
+            (Policy::Stored, Some(a)) => (a.ttc_s, Some(a.threshold), a.ttc_lateral_s, a.ttc_accel),
+            (Policy::OrTtc(s), _) => (s, None, None, false),
         };
+        let accel = ttc_accel.unwrap_or(stored_accel);
         Policy::check_union_threshold(threshold)?;
         let lateral_s = Policy::lateral(ttc_lateral, stored_lateral);
         let mut union = OrTtc::new(inner, ttc_s)
             .with_ttc_lateral(lateral_s)
-            .with_ttc_accel(ttc_accel);
+            .with_ttc_accel(accel);
         if let Some(p) = threshold.or(union_threshold) {
             union = union.with_threshold(p);
         }
@@ -135,6 +144,7 @@ impl Policy {
                 ttc_s,
                 threshold,
                 lateral_s,
+                accel,
             }),
         ))
     }
@@ -369,6 +379,7 @@ mod tests {
             ttc_s: 2.5,
             threshold: 0.4,
             ttc_lateral_s: None,
+            ttc_accel: false,
             method: "given".into(),
         };
         let union = |ttc_s, threshold, lateral_s| {
@@ -376,6 +387,7 @@ mod tests {
                 ttc_s,
                 threshold,
                 lateral_s,
+                accel: false,
             })
         };
         let nf = crate::features::FeatureSpec::default().n_features();

@@ -416,4 +416,37 @@ mod tests {
         assert_eq!(capped.name(), "ttc<2.5s,lat1.5s");
         assert_eq!(full.name(), "ttc<2.5s");
     }
+
+    /// `accel`: a leader braking hard 12 m ahead at the ego's speed is no threat at constant
+    /// velocity but is at its deceleration: the gap closes by ½·7·t² (≈ 12 m at t ≈ 1.85 s);
+    /// a vehicle that brakes to a stop stays there (it never backs into the ego behind it); and
+    /// without accelerations the rule is the constant-velocity one.
+    #[test]
+    fn accelerations_are_extrapolated_and_a_braking_vehicle_stops() {
+        let cv = TtcRule::default();
+        let acc = TtcRule {
+            accel: true,
+            ..TtcRule::default()
+        };
+        let ego = sample(0.0, 0.0, 0.0, 20.0, 0.0, 4.6, 1.9);
+        let mut leader = sample(16.6, 0.0, 0.0, 20.0, 0.0, 4.6, 1.9);
+        leader.ax = -7.0;
+        assert_eq!(cv.ttc(&ego, &leader), f64::INFINITY);
+        let t = acc.ttc(&ego, &leader);
+        // Bumper gap 12 m = ½ · 7 · t² at t = 1.852 s, checked every 0.05 s.
+        assert!((1.85..=1.91).contains(&t), "{t}");
+        assert_eq!(acc.name(), "ttc<2.5s,accel");
+        // A car 6 m ahead of a stopped ego, driving away at 2 m/s and braking at 8 m/s², stops
+        // after 0.25 m and never reverses into the ego.
+        let stopped_ego = sample(0.0, 0.0, 0.0, 0.0, 0.0, 4.6, 1.9);
+        let mut slowing = sample(6.0, 0.0, 0.0, 2.0, 0.0, 4.6, 1.9);
+        slowing.ax = -8.0;
+        assert_eq!(acc.ttc(&stopped_ego, &slowing), f64::INFINITY);
+        assert_eq!(travelled(2.0, -8.0, 10.0), 0.25);
+        assert_eq!(travelled(2.0, 1.0, 2.0), 6.0);
+        // No acceleration: the two extrapolations agree.
+        let cut_in = sample(3.0, 4.1, 0.0, 25.0, -2.5, 4.6, 1.9);
+        let ego = sample(0.0, 0.0, 0.0, 25.0, 0.0, 4.6, 1.9);
+        assert_eq!(acc.ttc(&ego, &cut_in), cv.ttc(&ego, &cut_in));
+    }
 }

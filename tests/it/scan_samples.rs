@@ -245,14 +245,17 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
     assert_eq!(summary["threshold"].as_f64(), Some(p));
     let stored = card["model"]["threshold"]["value"].as_f64().unwrap();
     assert_ne!(p, stored, "the policy's model threshold is its own");
-    // The bundled policy caps the TTC rule's lateral extrapolation; the summary says so.
+    // The bundled policy caps the TTC rule's lateral extrapolation and extrapolates
+    // accelerations; the summary says so.
     let lateral = policy["ttc_lateral_s"].as_f64().expect("a lateral cap");
     assert_eq!(card["ttc_lateral_s"].as_f64(), Some(lateral));
+    assert_eq!(policy["ttc_accel"], true, "{policy}");
+    assert_eq!(card["ttc_accel"], true, "{card}");
     assert!(
         summary["scorer"]
             .as_str()
             .unwrap()
-            .ends_with(&format!(",lat{lateral}s")),
+            .ends_with(&format!(",lat{lateral}s,accel")),
         "{summary}"
     );
     let written_out = scan_events(
@@ -266,9 +269,26 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
             &p.to_string(),
             "--ttc-lateral",
             &lateral.to_string(),
+            "--ttc-accel",
         ],
     );
     assert_eq!(default, written_out);
+    // `--no-ttc-accel` sets the card's accelerations aside: the union written out without.
+    let constant = scan_events(&w, &csv, "c", &["--no-ttc-accel"]);
+    let written_out = scan_events(
+        &w,
+        &csv,
+        "cw",
+        &[
+            "--or-ttc",
+            &ttc_s.to_string(),
+            "--threshold",
+            &p.to_string(),
+            "--ttc-lateral",
+            &lateral.to_string(),
+        ],
+    );
+    assert_eq!(constant, written_out);
     // `--ttc-lateral inf` lifts the stored cap: the union written out without one.
     let uncapped = scan_events(&w, &csv, "i", &["--ttc-lateral", "inf"]);
     let written_out = scan_events(
@@ -280,6 +300,7 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
             &ttc_s.to_string(),
             "--threshold",
             &p.to_string(),
+            "--ttc-accel",
         ],
     );
     assert_eq!(uncapped, written_out);
