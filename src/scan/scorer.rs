@@ -184,7 +184,7 @@ fn displacement(s: &Sample, dt: f64, accel: bool) -> (f64, f64) {
         return (s.vx * dt, s.vy * dt);
     }
     let v = s.vx.hypot(s.vy);
-    if !(v > 1e-9) {
+    if v.is_nan() || v <= 1e-9 {
         return (0.0, 0.0);
     }
     let (ux, uy) = (s.vx / v, s.vy / v);
