@@ -3,8 +3,8 @@
 //! formats, finds every truth collision at the truth's contact time (± 0.1 s) for the truth's
 //! pair and no collision elsewhere, and the CSV and MCAP copies of a log give the same events.
 //! The same holds for the extra validation corpus (`validation/sumo-extra/`, MCAP only) and the
-//! fresh collision hold-outs (`validation/sumo-fresh/`, `sumo-fresh2/`, `sumo-fresh3/` and
-//! `sumo-fresh4/`, MCAP only, every log reported).
+//! fresh collision hold-outs (`validation/sumo-fresh/` and `sumo-fresh2/` to `sumo-fresh5/`,
+//! MCAP only, every log reported).
 //! `eval --experiment transfer` runs on the validation part and writes its reports.
 
 use crate::common;
@@ -176,6 +176,18 @@ fn the_third_fresh_collision_hold_out_reads_and_matches_its_truth() {
 fn the_fourth_fresh_collision_hold_out_reads_and_matches_its_truth() {
     one_split_corpus_matches_truth(
         "validation/sumo-fresh4",
+        "reported",
+        100,
+        "a hold-out: every log in the reported split",
+    );
+}
+
+/// The fifth fresh collision hold-out (`validation/sumo-fresh5/`, seed 71, built in stop 29
+/// after its use was declared, to test the TTC rule's accelerations once).
+#[test]
+fn the_fifth_fresh_collision_hold_out_reads_and_matches_its_truth() {
+    one_split_corpus_matches_truth(
+        "validation/sumo-fresh5",
         "reported",
         100,
         "a hold-out: every log in the reported split",
@@ -359,6 +371,17 @@ fn the_third_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
 fn the_fourth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
     ordinary_truth_is_committed(
         "validation/sumo-ordinary-fresh4",
+        &[("reported", 180), ("validation", 0)],
+    );
+}
+
+/// The fifth fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh5/`, built by
+/// `build_corpus.py --seed 73 --ordinary-only 180 --all-reported --mcap-only` in stop 29, for
+/// the test of the TTC rule's accelerations): 180 logs, three hours, all reported.
+#[test]
+fn the_fifth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
+    ordinary_truth_is_committed(
+        "validation/sumo-ordinary-fresh5",
         &[("reported", 180), ("validation", 0)],
     );
 }
