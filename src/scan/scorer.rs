@@ -188,10 +188,23 @@ fn displacement(s: &Sample, dt: f64, accel: bool) -> (f64, f64) {
         return (0.0, 0.0);
     }
     let (ux, uy) = (s.vx / v, s.vy / v);
-    let a = s.ax * ux + s.ay * uy;
-    let a = if a.is_finite() { a } else { 0.0 };
-    let d = travelled(v, a, dt);
+    let d = travelled(v, along(s), dt);
     (ux * d, uy * d)
+}
+
+/// `s`'s acceleration along its velocity (0 when it stands or the acceleration is unknown).
+#[inline]
+fn along(s: &Sample) -> f64 {
+    let v = s.vx.hypot(s.vy);
+    if v.is_nan() || v <= 1e-9 {
+        return 0.0;
+    }
+    let a = (s.ax * s.vx + s.ay * s.vy) / v;
+    if a.is_finite() {
+        a
+    } else {
+        0.0
+    }
 }
 
 /// Whether a relative position `p` moving at `v` for `len` seconds comes within `reach`.
@@ -213,12 +226,24 @@ fn segment_meets(p: (f64, f64), v: (f64, f64), len: f64, reach: f64) -> bool {
 /// [0, horizon], the other moving as [`TtcRule::ttc`] extrapolates it (its relative velocity,
 /// less `w` after `cap` seconds): when they do not, neither can the boxes (each box lies inside
 /// its circle), so the box checks are skipped.
+///
+/// `slack` widens the reach: with accelerations ([`TtcRule::accel`]) each vehicle's position
+/// departs from its constant-velocity one by at most ½·|a|·t² (a braking vehicle that stops
+/// departs by less), so the sum of both at the horizon bounds it.
 #[inline]
-fn circles_meet(ego: &Sample, other: &Sample, cap: f64, horizon: f64, w: (f64, f64)) -> bool {
+fn circles_meet(
+    ego: &Sample,
+    other: &Sample,
+    cap: f64,
+    horizon: f64,
+    w: (f64, f64),
+    slack: f64,
+) -> bool {
     let p = (other.x - ego.x, other.y - ego.y);
     let v = (other.vx - ego.vx, other.vy - ego.vy);
     // A micrometre of margin for rounding in the boxes' corners.
-    let reach = 0.5 * (ego.length.hypot(ego.width) + other.length.hypot(other.width)) + 1e-6;
+    let reach =
+        0.5 * (ego.length.hypot(ego.width) + other.length.hypot(other.width)) + 1e-6 + slack;
     segment_meets(p, v, cap, reach)
         || (horizon > cap
             && segment_meets(
@@ -250,8 +275,14 @@ impl TtcRule {
             }
             _ => (0.0, 0.0, 0.0, horizon),
         };
-        // The prefilter assumes constant velocities.
-        if !self.accel && !circles_meet(ego, other, cap, horizon, (nx * vl, ny * vl)) {
+        let slack = if self.accel {
+            // The largest departure from constant velocity within the horizon (both vehicles);
+            // NaN (no acceleration known) keeps the box checks.
+            0.5 * (along(ego).abs() + along(other).abs()) * horizon * horizon
+        } else {
+            0.0
+        };
+        if !circles_meet(ego, other, cap, horizon, (nx * vl, ny * vl), slack) {
             return f64::INFINITY;
         }
         (0..=n)
@@ -339,10 +370,15 @@ mod tests {
             .map(|k| k as f64 * rule.step_s)
             .find(|&dt| {
                 let back = rule.lateral_s.map_or(0.0, |l| (dt - l).max(0.0) * vl);
+                let (odx, ody) = displacement(other, dt, rule.accel);
+                let (edx, edy) = displacement(ego, dt, rule.accel);
                 let mut o = *other;
-                o.x = other.x + other.vx * dt - nx * back;
-                o.y = other.y + other.vy * dt - ny * back;
-                obb_at(ego, dt).overlaps(&obb_at(&o, 0.0))
+                o.x = other.x + odx - nx * back;
+                o.y = other.y + ody - ny * back;
+                let mut e = *ego;
+                e.x = ego.x + edx;
+                e.y = ego.y + edy;
+                obb_at(&e, 0.0).overlaps(&obb_at(&o, 0.0))
             })
             .unwrap_or(f64::INFINITY)
     }
@@ -372,10 +408,14 @@ mod tests {
             vx in -15.0..15.0f64, vy in -3.0..3.0f64,
             l in 3.5..18.0f64, w in 1.5..2.6f64, ttc_s in 0.5..6.0f64,
             ego_yaw in -0.3..0.3f64, lateral in proptest::option::of(0.0..3.0f64),
+            accel in proptest::bool::ANY, ego_a in -9.0..4.0f64, other_a in -9.0..4.0f64,
+            ego_v in 0.0..35.0f64,
         ) {
-            let rule = TtcRule { ttc_s, lateral_s: lateral, ..TtcRule::default() };
-            let ego = sample(0.0, 0.0, ego_yaw, 25.0, 0.0, 4.6, 1.9);
-            let other = sample(x, y, yaw, 25.0 + vx, vy, l, w);
+            let rule = TtcRule { ttc_s, lateral_s: lateral, accel, ..TtcRule::default() };
+            let mut ego = sample(0.0, 0.0, ego_yaw, ego_v, 0.0, 4.6, 1.9);
+            ego.ax = ego_a;
+            let mut other = sample(x, y, yaw, ego_v + vx, vy, l, w);
+            other.ax = other_a * (ego_v + vx).signum();
             prop_assert_eq!(rule.ttc(&ego, &other), ttc_by_boxes(&rule, &ego, &other));
         }
     }
