@@ -73,6 +73,14 @@ pub struct QueryArgs {
     /// seconds (`scan --ttc-lateral`; it replaces the card's policy's cap, `inf`: no cap).
     #[arg(long, value_name = "SECONDS", conflicts_with = "model_only")]
     pub ttc_lateral: Option<f64>,
+    /// The union's time-to-collision rule extrapolates accelerations (`scan --ttc-accel`; the
+    /// bundled card's policy does so already).
+    #[arg(long, conflicts_with_all = ["model_only", "no_ttc_accel"])]
+    pub ttc_accel: bool,
+    /// The card's policy's time-to-collision rule extrapolates at constant velocity (`scan
+    /// --no-ttc-accel`).
+    #[arg(long, conflicts_with = "model_only")]
+    pub no_ttc_accel: bool,
     /// Print the answer as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -143,7 +151,12 @@ pub fn run(ctx: &Ctx, args: &QueryArgs) -> anyhow::Result<Outcome> {
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
     let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
     let (scorer, _) = policy
-        .scorer(load_model(args.model.as_ref())?, lateral, args.threshold)
+        .scorer_with(
+            load_model(args.model.as_ref())?,
+            lateral,
+            super::scan::accel_flag(args.ttc_accel, args.no_ttc_accel),
+            args.threshold,
+        )
         .map_err(anyhow::Error::msg)?;
     let opts = ReadOptions {
         ego_id: args.ego,

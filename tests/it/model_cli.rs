@@ -126,6 +126,22 @@ fn binary_alone_queries_with_the_built_in_model() {
         .as_str()
         .unwrap()
         .ends_with("|ttc<2.5s,lat1.5s,accel"));
+    // `--no-ttc-accel` sets the card's accelerations aside, as in `scan`.
+    let o = lone.run(&[
+        "query",
+        "logs/cut.csv",
+        "--collision",
+        "1",
+        "--no-counterfactual",
+        "--json",
+        "--no-ttc-accel",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}{}", stdout(&o), stderr(&o));
+    let report: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert!(report["scorer"]
+        .as_str()
+        .unwrap()
+        .ends_with("|ttc<2.5s,lat1.5s"));
     let o = lone.run(&[
         "query",
         "logs/cut.csv",
