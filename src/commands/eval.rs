@@ -294,16 +294,17 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
             None,
         )
         .map_err(anyhow::Error::msg)?;
+    // Checked as `scan` checks it: by the scan settings' own validation.
+    let mut settings = crate::scan::ScanSettings::default();
+    if let Some(n) = args.start_substeps {
+        settings.start_substeps = n;
+    }
+    settings
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{e} (check --start-substeps)"))?;
+    let start_substeps = settings.start_substeps;
     // The TTC rule beside the model is `scan --ttc`'s: capped only by the flag, not by the
     // card's policy.
-    let start_substeps = args
-        .start_substeps
-        .unwrap_or(crate::scan::ScanSettings::default().start_substeps);
-    anyhow::ensure!(
-        (1..=crate::scan::MAX_START_SUBSTEPS).contains(&start_substeps),
-        "--start-substeps {start_substeps}: must be a whole number in [1, {}]",
-        crate::scan::MAX_START_SUBSTEPS
-    );
     let sweep = Sweep {
         start_substeps,
         ttc_accel: args.ttc_accel,

@@ -65,6 +65,35 @@ pub struct AlertRun {
     pub source: Source,
 }
 
+impl AlertRun {
+    /// The run of the one window ending at `t` with `score`, raised by `source`.
+    #[inline]
+    pub fn one(t: f64, score: f64, source: Source) -> AlertRun {
+        AlertRun {
+            start_t: t,
+            end_t: t,
+            peak_score: score,
+            peak_t: t,
+            n_windows: 1,
+            source,
+        }
+    }
+
+    /// Takes `other`'s windows in (before or after this run's): the span covers both, the peak
+    /// moves only to a strictly higher score.
+    #[inline]
+    pub fn absorb(&mut self, other: &AlertRun) {
+        self.start_t = self.start_t.min(other.start_t);
+        self.end_t = self.end_t.max(other.end_t);
+        self.n_windows += other.n_windows;
+        self.source = self.source.or(other.source);
+        if other.peak_score > self.peak_score {
+            self.peak_score = other.peak_score;
+            self.peak_t = other.peak_t;
+        }
+    }
+}
+
 /// Turns scored windows, in time order, into alert runs: a window at or above the threshold
 /// extends the open run when it ends less than `merge_gap_s` after the run's last such window,
 /// else it starts a new run. Windows below the threshold (or not scored) just leave gaps.
@@ -94,26 +123,13 @@ impl AlertGrouper {
         }
         match &mut self.open {
             Some(run) if t_end - run.end_t < self.merge_gap_s => {
-                run.end_t = t_end;
-                run.n_windows += 1;
-                run.source = run.source.or(source);
-                if score > run.peak_score {
-                    run.peak_score = score;
-                    run.peak_t = t_end;
-                }
+                run.absorb(&AlertRun::one(t_end, score, source));
             }
             _ => {
                 if let Some(run) = self.open.take() {
                     self.done.push(run);
                 }
-                self.open = Some(AlertRun {
-                    start_t: t_end,
-                    end_t: t_end,
-                    peak_score: score,
-                    peak_t: t_end,
-                    n_windows: 1,
-                    source,
-                });
+                self.open = Some(AlertRun::one(t_end, score, source));
             }
         }
     }

@@ -3,7 +3,7 @@
 
 use super::contact::ContactFigures;
 use super::cursor::{Cursor, Slicer};
-use super::events::{preceding_alert, AlertGrouper, Event, EventKind};
+use super::events::{preceding_alert, AlertGrouper, AlertRun, Event, EventKind};
 use super::{ScanSettings, Source, WindowScorer};
 use crate::fault::{attribute, attribute_span, FaultConfig};
 use crate::features::{StepCache, Traffic};
@@ -244,7 +244,7 @@ pub fn scan_pair(
 /// `level`; then merges runs that the earlier starts brought within the merge gap.
 #[allow(clippy::too_many_arguments)]
 fn refine_starts(
-    runs: &mut Vec<super::events::AlertRun>,
+    runs: &mut Vec<AlertRun>,
     road: &RoadFrame,
     traffic: &Traffic,
     ego: &ActorTrack,
@@ -281,29 +281,15 @@ fn refine_starts(
             if score < level {
                 break;
             }
-            run.start_t = t;
-            run.n_windows += 1;
-            run.source = run.source.or(src);
-            if score > run.peak_score {
-                run.peak_score = score;
-                run.peak_t = t;
-            }
+            run.absorb(&AlertRun::one(t, score, src));
         }
     }
     batch.rows.clear();
     let merge_gap = settings.merge_gap_s;
-    let mut merged: Vec<super::events::AlertRun> = Vec::with_capacity(runs.len());
+    let mut merged: Vec<AlertRun> = Vec::with_capacity(runs.len());
     for run in runs.drain(..) {
         match merged.last_mut() {
-            Some(prev) if run.start_t - prev.end_t < merge_gap => {
-                prev.end_t = run.end_t;
-                prev.n_windows += run.n_windows;
-                prev.source = prev.source.or(run.source);
-                if run.peak_score > prev.peak_score {
-                    prev.peak_score = run.peak_score;
-                    prev.peak_t = run.peak_t;
-                }
-            }
+            Some(prev) if run.start_t - prev.end_t < merge_gap => prev.absorb(&run),
             _ => merged.push(run),
         }
     }

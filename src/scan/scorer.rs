@@ -176,34 +176,50 @@ fn travelled(v: f64, a: f64, dt: f64) -> f64 {
     }
 }
 
-/// The displacement of `s` after `dt` seconds: at constant velocity, or (`accel`) along its
-/// velocity with its acceleration along it ([`travelled`]).
-#[inline]
-fn displacement(s: &Sample, dt: f64, accel: bool) -> (f64, f64) {
-    if !accel {
-        return (s.vx * dt, s.vy * dt);
-    }
-    let v = s.vx.hypot(s.vy);
-    if v.is_nan() || v <= 1e-9 {
-        return (0.0, 0.0);
-    }
-    let (ux, uy) = (s.vx / v, s.vy / v);
-    let d = travelled(v, along(s), dt);
-    (ux * d, uy * d)
+/// How one vehicle's position is extrapolated, worked out once per state: its displacement
+/// after `dt` is `dir · travelled(speed, accel, dt)`. At constant velocity `dir` is the velocity
+/// itself with unit speed and no acceleration, so the displacement is exactly `v · dt`; with
+/// accelerations it is the unit velocity, the speed and the acceleration along the velocity (0
+/// when the vehicle stands or the acceleration is unknown).
+#[derive(Clone, Copy, Debug)]
+struct Extrapolation {
+    dir: (f64, f64),
+    speed: f64,
+    accel: f64,
 }
 
-/// `s`'s acceleration along its velocity (0 when it stands or the acceleration is unknown).
-#[inline]
-fn along(s: &Sample) -> f64 {
-    let v = s.vx.hypot(s.vy);
-    if v.is_nan() || v <= 1e-9 {
-        return 0.0;
+impl Extrapolation {
+    #[inline]
+    fn of(s: &Sample, accel: bool) -> Extrapolation {
+        let at_constant_velocity = Extrapolation {
+            dir: (s.vx, s.vy),
+            speed: 1.0,
+            accel: 0.0,
+        };
+        if !accel {
+            return at_constant_velocity;
+        }
+        let v = s.vx.hypot(s.vy);
+        if v.is_nan() || v <= 1e-9 {
+            return Extrapolation {
+                dir: (0.0, 0.0),
+                speed: 0.0,
+                accel: 0.0,
+            };
+        }
+        let a = (s.ax * s.vx + s.ay * s.vy) / v;
+        Extrapolation {
+            dir: (s.vx / v, s.vy / v),
+            speed: v,
+            accel: if a.is_finite() { a } else { 0.0 },
+        }
     }
-    let a = (s.ax * s.vx + s.ay * s.vy) / v;
-    if a.is_finite() {
-        a
-    } else {
-        0.0
+
+    /// The displacement after `dt` seconds.
+    #[inline]
+    fn at(&self, dt: f64) -> (f64, f64) {
+        let d = travelled(self.speed, self.accel, dt);
+        (self.dir.0 * d, self.dir.1 * d)
     }
 }
 
@@ -275,13 +291,13 @@ impl TtcRule {
             }
             _ => (0.0, 0.0, 0.0, horizon),
         };
-        let slack = if self.accel {
-            // The largest departure from constant velocity within the horizon (both vehicles);
-            // NaN (no acceleration known) keeps the box checks.
-            0.5 * (along(ego).abs() + along(other).abs()) * horizon * horizon
-        } else {
-            0.0
-        };
+        let (em, om) = (
+            Extrapolation::of(ego, self.accel),
+            Extrapolation::of(other, self.accel),
+        );
+        // The largest departure from constant velocity within the horizon (both vehicles; 0 at
+        // constant velocity).
+        let slack = 0.5 * (em.accel.abs() + om.accel.abs()) * horizon * horizon;
         if !circles_meet(ego, other, cap, horizon, (nx * vl, ny * vl), slack) {
             return f64::INFINITY;
         }
@@ -289,8 +305,8 @@ impl TtcRule {
             .map(|k| k as f64 * self.step_s)
             .find(|&dt| {
                 let back = (dt - cap).max(0.0) * vl;
-                let (odx, ody) = displacement(other, dt, self.accel);
-                let (edx, edy) = displacement(ego, dt, self.accel);
+                let (odx, ody) = om.at(dt);
+                let (edx, edy) = em.at(dt);
                 let o = Obb::new(
                     other.x + odx - nx * back,
                     other.y + ody - ny * back,
@@ -370,8 +386,8 @@ mod tests {
             .map(|k| k as f64 * rule.step_s)
             .find(|&dt| {
                 let back = rule.lateral_s.map_or(0.0, |l| (dt - l).max(0.0) * vl);
-                let (odx, ody) = displacement(other, dt, rule.accel);
-                let (edx, edy) = displacement(ego, dt, rule.accel);
+                let (odx, ody) = Extrapolation::of(other, rule.accel).at(dt);
+                let (edx, edy) = Extrapolation::of(ego, rule.accel).at(dt);
                 let mut o = *other;
                 o.x = other.x + odx - nx * back;
                 o.y = other.y + ody - ny * back;

@@ -258,52 +258,30 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
             .ends_with(&format!(",lat{lateral}s,accel")),
         "{summary}"
     );
-    let written_out = scan_events(
-        &w,
-        &csv,
-        "u",
-        &[
-            "--or-ttc",
-            &ttc_s.to_string(),
-            "--threshold",
-            &p.to_string(),
-            "--ttc-lateral",
-            &lateral.to_string(),
-            "--ttc-accel",
-        ],
-    );
-    assert_eq!(default, written_out);
+    // The card's policy written out as flags: `--or-ttc S --threshold P`, with the lateral cap
+    // and the accelerations when asked for.
+    let written_out = |out: &str, lateral: Option<f64>, accel: bool| {
+        let (s, p, l) = (
+            ttc_s.to_string(),
+            p.to_string(),
+            lateral.map(|l| l.to_string()),
+        );
+        let mut args = vec!["--or-ttc", &s, "--threshold", &p];
+        if let Some(l) = &l {
+            args.extend(["--ttc-lateral", l]);
+        }
+        if accel {
+            args.push("--ttc-accel");
+        }
+        scan_events(&w, &csv, out, &args)
+    };
+    assert_eq!(default, written_out("u", Some(lateral), true));
     // `--no-ttc-accel` sets the card's accelerations aside: the union written out without.
     let constant = scan_events(&w, &csv, "c", &["--no-ttc-accel"]);
-    let written_out = scan_events(
-        &w,
-        &csv,
-        "cw",
-        &[
-            "--or-ttc",
-            &ttc_s.to_string(),
-            "--threshold",
-            &p.to_string(),
-            "--ttc-lateral",
-            &lateral.to_string(),
-        ],
-    );
-    assert_eq!(constant, written_out);
+    assert_eq!(constant, written_out("cw", Some(lateral), false));
     // `--ttc-lateral inf` lifts the stored cap: the union written out without one.
     let uncapped = scan_events(&w, &csv, "i", &["--ttc-lateral", "inf"]);
-    let written_out = scan_events(
-        &w,
-        &csv,
-        "v",
-        &[
-            "--or-ttc",
-            &ttc_s.to_string(),
-            "--threshold",
-            &p.to_string(),
-            "--ttc-accel",
-        ],
-    );
-    assert_eq!(uncapped, written_out);
+    assert_eq!(uncapped, written_out("v", None, true));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(w.path("i/summary.json")).unwrap()).unwrap();
     assert!(
