@@ -49,13 +49,37 @@ fn moment_line(r: &QueryReport) -> String {
     }
 }
 
+/// " and at the alert start at 27.30 s" when the timeline has rows between its grid steps
+/// (alert starts that `scan` placed between them).
+fn off_grid_note(r: &QueryReport) -> String {
+    let step = r.window.step_s;
+    let extra: Vec<String> = r
+        .ego
+        .rows
+        .iter()
+        .filter(|e| ((e.t / step) - (e.t / step).round()).abs() > 1e-6)
+        .map(|e| format!("{:.2} s", e.t))
+        .collect();
+    match extra.len() {
+        0 => String::new(),
+        1 => format!(", and at the alert start at {}", extra[0]),
+        _ => format!(", and at the alert starts at {}", extra.join(", ")),
+    }
+}
+
 fn headline(r: &QueryReport, out: &mut String) {
     let _ = writeln!(out, "query:     {}", r.log);
     let _ = writeln!(out, "{}", moment_line(r));
     let _ = writeln!(
         out,
-        "window:    {:.2}–{:.2} s every {:.2} s; scorer {} (alert when the score is above {:.2}, predicts contact ~{:.1} s ahead)",
-        r.window.start_t, r.window.end_t, r.window.step_s, r.scorer, r.threshold, r.lead_s
+        "window:    {:.2}–{:.2} s every {:.2} s{}; scorer {} (alert when the score is above {:.2}, predicts contact ~{:.1} s ahead)",
+        r.window.start_t,
+        r.window.end_t,
+        r.window.step_s,
+        off_grid_note(r),
+        r.scorer,
+        r.threshold,
+        r.lead_s
     );
     match &r.collision {
         Some(c) => {

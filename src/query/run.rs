@@ -96,9 +96,7 @@ pub fn query(
     let cut = cut.frame;
     let threshold = crate::scan::alert_level(scorer, s.scan.threshold);
     let r = timing.step_s;
-    let times: Vec<f64> = ((w0 / r - 1e-9).ceil() as i64..=(w1 / r + 1e-9).floor() as i64)
-        .map(|k| k as f64 * r)
-        .collect();
+    let times = timeline_times(w0, w1, r, &scan.events);
     let ctx = TimelineCtx {
         scorer,
         threshold,
@@ -450,4 +448,24 @@ fn counterfactuals(
     );
     out.perturbation = Some(perturbation_counterfactual(&scene, why, s.seed));
     out
+}
+
+/// The timeline's steps: the model's grid k·R within `[w0, w1]`, plus the start of every alert
+/// in the window that `scan` refined to between two grid steps
+/// ([`ScanSettings::start_substeps`]), so that the first alerting row is the alert's start.
+fn timeline_times(w0: f64, w1: f64, r: f64, events: &[Event]) -> Vec<f64> {
+    let mut times: Vec<f64> = ((w0 / r - 1e-9).ceil() as i64..=(w1 / r + 1e-9).floor() as i64)
+        .map(|k| k as f64 * r)
+        .collect();
+    let off_grid = |t: f64| ((t / r) - (t / r).round()).abs() > 1e-6;
+    times.extend(
+        events
+            .iter()
+            .filter(|e| e.kind == EventKind::Alert)
+            .map(|e| e.start_t)
+            .filter(|&t| t >= w0 - 1e-9 && t <= w1 + 1e-9 && off_grid(t)),
+    );
+    times.sort_by(f64::total_cmp);
+    times.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    times
 }

@@ -203,6 +203,7 @@ fn timeline_scores_are_the_scans_scores_under_tracker_noise() {
     };
     let rule = TtcRule::default();
     let mut checked = 0;
+    let mut off_grid = 0;
     for seed in 1..=4 {
         let f = crate::condition::noise::degrade(&two_collisions(), &noise, seed).unwrap();
         let s = settings(Selection::Event(1));
@@ -223,18 +224,18 @@ fn timeline_scores_are_the_scans_scores_under_tracker_noise() {
                 "seed {seed}, event {}: {e:?}, timeline alerts {alerting:?}",
                 i + 1
             );
-            // The timeline is on the R grid; the scan's alert may start up to a sub-step
-            // before its first grid window (`ScanSettings::start_substeps`).
+            // The timeline has a row at the scan's alert start, also where `scan` placed it
+            // between two grid steps (`ScanSettings::start_substeps`), and it alerts there.
             let first = alerting
                 .iter()
                 .copied()
                 .find(|&t| t >= e.start_t - 1e-9)
                 .expect(&what);
+            assert!((first - e.start_t).abs() < 1e-9, "{what}");
             let r_s = rule.timing().step_s;
-            assert!(first - e.start_t < r_s - 1e-9, "{what}");
-            let substep = r_s / f64::from(s.scan.start_substeps);
-            let back = (first - e.start_t) / substep;
-            assert!((back - back.round()).abs() < 1e-6, "{what}");
+            if ((e.start_t / r_s) - (e.start_t / r_s).round()).abs() > 1e-6 {
+                off_grid += 1;
+            }
             assert!(
                 !alerting
                     .iter()
@@ -250,4 +251,8 @@ fn timeline_scores_are_the_scans_scores_under_tracker_noise() {
         }
     }
     assert!(checked >= 4, "{checked} alerts checked");
+    assert!(
+        off_grid >= 1,
+        "no alert started between grid steps: the case is not tested"
+    );
 }

@@ -23,7 +23,7 @@ pub struct TimelineCtx<'a> {
     pub threshold: f64,
     pub scan: &'a ScanSettings,
     pub fault: &'a FaultConfig,
-    /// Timeline steps (the model's grid k·R within the window).
+    /// Timeline steps: the model's grid k·R within the window, and alert starts between them.
     pub times: Vec<f64>,
 }
 
