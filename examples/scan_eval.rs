@@ -1,7 +1,8 @@
 //! Evaluates scanning on a fresh seeded set of simulator scenarios with known truth (cut-in
 //! collisions, near misses, safe traffic, ego rear-end collisions; seeds far from anything
 //! training uses): recall of collisions alerted ≥ 1 s and ≥ 3 s ahead, false alerts per hour on
-//! safe driving, near misses alerted, fault accuracy — for the MLCP and for the TTC rule
+//! safe driving, near misses alerted, fault accuracy — for the MLCP alone, for the model by its
+//! card's alert policy (what `scan` runs by default), and for the TTC rule
 //! baseline (alert when the constant-velocity boxes would touch within 2.5 s) — on the set as
 //! simulated (straight road), rotated and moved to map offsets up to 10⁷ m, bent onto a
 //! 1000 m curve, and as a tracker would deliver it (noisy: Gaussian noise 0.08 m / 0.15 m/s /
@@ -25,7 +26,7 @@ use mlcp_audit::features::{frame_window, FeatureSpec};
 use mlcp_audit::frame::TrajectoryFrame;
 use mlcp_audit::mlcp::{fit_forest, ForestParams, Mlcp, ModelCard, ModelSource};
 use mlcp_audit::scan::evaluate::{evaluate, render_markdown, KnownTruth};
-use mlcp_audit::scan::{MlcpScorer, ScanSettings, TtcRule, WindowScorer};
+use mlcp_audit::scan::{MlcpScorer, Policy, ScanSettings, TtcRule, WindowScorer};
 use mlcp_audit::sim::scenario::{simulate_scenario, ScenarioKind, ScenarioLog};
 use mlcp_audit::sim::{bend_frame, rigid_frame};
 use rand::rngs::StdRng;
@@ -190,10 +191,15 @@ fn main() -> anyhow::Result<()> {
             o.model.label(),
         ),
     };
+    // What `scan` runs by default besides the model alone: the card's alert policy (for the
+    // bundled model, the model or the TTC rule; the model alone without a policy).
+    let (policy, _) = Policy::Stored
+        .scorer(model.clone(), None, None)
+        .map_err(anyhow::Error::msg)?;
     let mlcp = MlcpScorer::new(model);
     let ttc = TtcRule::default();
     let (settings, fault) = (ScanSettings::default(), FaultConfig::default());
-    let scorers: [&dyn WindowScorer; 2] = [&mlcp, &ttc];
+    let scorers: [&dyn WindowScorer; 3] = [&mlcp, policy.as_ref(), &ttc];
     let mut md = format!(
         "Fresh scenarios: {} per collision/near-miss kind, {} safe (seeds from {}), model {}\n",
         o.per_kind, o.safe, o.seed, model_name,
