@@ -15,7 +15,14 @@ It changes nothing and chooses nothing; the false-alert target is still counted 
     mlcp-audit scan validation/sumo-ordinary-fresh5/reported --out /tmp/ord
     python3 scripts/sumo/alert_gaps.py /tmp/ord/events.csv [--after 2.5] [--near 1.0]
 
-Needs the corpus's venv (`pip install -r scripts/sumo/requirements.txt`) for `mcap_ros2`.
+Needs the corpus's venv (`pip install -r scripts/sumo/requirements.txt`) for `mcap_ros2`. Run it
+from the folder the scan ran in (`events.csv` names the logs by the paths `scan` was given).
+It reads the corpus's own bags: times are log times from the first message (the corpus writes
+each header stamp equal to its log time), the ego's id and size come from the
+`mlcp_audit.ego` metadata record, and no object shares the ego's id. The gaps are the true
+distances between the boxes at the 10 Hz samples; `scan`'s `min_gap_m` is a lower bound on
+that distance (the largest separating gap over the axes, exact for aligned boxes) sampled every
+0.05 s, so the two can differ when the boxes are offset both along and across.
 """
 
 import argparse
@@ -59,6 +66,8 @@ def read_log(path):
                 by.setdefault(ego_id, {})[t] = (p.position.x, p.position.y, _yaw(p.orientation))
             elif schema.name == "derived_object_msgs/msg/ObjectArray":
                 for o in msg.objects:
+                    if int(o.id) == ego_id:
+                        raise SystemExit(f"{path}: an object has the ego's id {ego_id}")
                     d = o.shape.dimensions
                     by.setdefault(int(o.id), {})[t] = (
                         o.pose.position.x, o.pose.position.y, _yaw(o.pose.orientation), d[0], d[1]
@@ -101,7 +110,9 @@ def main():
         start, end = float(r["start_t"]), float(r["end_t"])
         g = smallest_gap(by[ego_id], other, start, end + args.after)
         if g is None:
-            raise SystemExit(f"{log}: actor {r['other_id']} has no sample in {start}..{end}")
+            raise SystemExit(
+                f"{log}: actor {r['other_id']} has no sample in {start}..{end + args.after}"
+            )
         is_near = g < args.near
         near += is_near
         far += not is_near

@@ -10,7 +10,9 @@
 //!   `−(Δp · Δv) / |Δp|` (m/s, positive when approaching), at the collision for collisions and
 //!   for the alert that preceded one; for other alerts at the time of the smallest gap.
 //! - `min_gap_m`: the smallest gap between the two boxes ([`crate::geom::Obb::gap`], 0 at
-//!   contact) sampled every 0.05 s over the approach.
+//!   contact) sampled every 0.05 s over the approach. `Obb::gap` is the largest separating gap
+//!   over the four axes: a lower bound on the boxes' distance, exact when they are aligned or
+//!   offset along one axis only (a corner-to-corner offset reads less than the true distance).
 //! - `min_ttc_s`: the smallest constant-velocity time-to-collision over the approach
 //!   ([`super::TtcRule::ttc`] with a 10 s horizon); `None` when the boxes would not touch within
 //!   10 s at any sample.
