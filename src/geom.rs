@@ -1,5 +1,5 @@
-//! Planar geometry shared by the simulator and the log scanner: oriented bounding boxes and an
-//! exact overlap test by the separating-axis theorem.
+//! Planar geometry shared by the simulator and the log scanner: oriented bounding boxes, an
+//! exact overlap test by the separating-axis theorem, and their exact distance.
 
 /// An oriented rectangle: centre, heading (rad, CCW from world x), length along the heading and
 /// width across it (metres).
@@ -68,6 +68,26 @@ impl Obb {
         self.separation(other).max(0.0)
     }
 
+    /// Exact distance between the two rectangles (0 when they overlap). For disjoint convex
+    /// polygons the smallest distance is reached at a corner of one of them, so it is the
+    /// smallest distance from a corner of either box to an edge of the other. Never below
+    /// [`Obb::gap`], equal to it when the boxes are aligned and offset along one axis.
+    pub fn distance(&self, other: &Obb) -> f64 {
+        if self.overlaps(other) {
+            return 0.0;
+        }
+        let (a, b) = (self.corners(), other.corners());
+        let mut best = f64::INFINITY;
+        for (p, q) in [(&a, &b), (&b, &a)] {
+            for &pt in p {
+                for i in 0..4 {
+                    best = best.min(point_segment(pt, q[i], q[(i + 1) % 4]));
+                }
+            }
+        }
+        best
+    }
+
     /// Signed separation along the best SAT axis: positive when disjoint (a lower bound on the
     /// gap), negative when overlapping (minus the smallest penetration depth over the axes).
     pub fn separation(&self, other: &Obb) -> f64 {
@@ -87,6 +107,18 @@ impl Obb {
         }
         best
     }
+}
+
+/// Distance from point `p` to the segment `q0`–`q1`.
+fn point_segment(p: (f64, f64), q0: (f64, f64), q1: (f64, f64)) -> f64 {
+    let (dx, dy) = (q1.0 - q0.0, q1.1 - q0.1);
+    let d2 = dx * dx + dy * dy;
+    let t = if d2 > 0.0 {
+        (((p.0 - q0.0) * dx + (p.1 - q0.1) * dy) / d2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p.0 - q0.0 - t * dx).hypot(p.1 - q0.1 - t * dy)
 }
 
 /// Point-in-convex-polygon test for the corners (used by tests as an independent check).
@@ -139,6 +171,18 @@ mod tests {
         assert!(!a.overlaps(&Obb::new(4.6, 0.0, 0.0, 4.5, 1.8)));
         assert!(!a.overlaps(&Obb::new(0.0, 1.9, 0.0, 4.5, 1.8)));
         assert!((a.gap(&Obb::new(10.0, 0.0, 0.0, 4.5, 1.8)) - 5.5).abs() < 1e-12);
+        assert!((a.distance(&Obb::new(10.0, 0.0, 0.0, 4.5, 1.8)) - 5.5).abs() < 1e-12);
+        assert_eq!(a.distance(&Obb::new(4.4, 0.0, 0.0, 4.5, 1.8)), 0.0);
+    }
+
+    #[test]
+    fn distance_of_boxes_offset_along_and_across_is_corner_to_corner() {
+        // Offset 3 m beyond the ends and 4 m beside: the nearest corners are 3-4-5 apart,
+        // where the separating-axis gap reads only the larger of the two offsets.
+        let a = Obb::new(0.0, 0.0, 0.0, 4.0, 2.0);
+        let b = Obb::new(4.0 + 3.0, 2.0 + 4.0, 0.0, 4.0, 2.0);
+        assert!((a.distance(&b) - 5.0).abs() < 1e-12);
+        assert!((a.gap(&b) - 4.0).abs() < 1e-12);
     }
 
     #[test]
@@ -172,6 +216,48 @@ mod tests {
             prop_assert_eq!(sat, brute_overlap(&a, &b));
             prop_assert_eq!(sat, b.overlaps(&a));
             if !sat { prop_assert!(g > 0.0); }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn distance_is_the_smallest_distance_between_the_boundaries(
+            ax in -8.0..8.0f64, ay in -8.0..8.0f64, ayaw in -3.2..3.2f64,
+            bx in -8.0..8.0f64, by in -8.0..8.0f64, byaw in -3.2..3.2f64,
+            al in 0.5..6.0f64, aw in 0.5..3.0f64, bl in 0.5..6.0f64, bw in 0.5..3.0f64,
+        ) {
+            let a = Obb::new(ax, ay, ayaw, al, aw);
+            let b = Obb::new(bx, by, byaw, bl, bw);
+            let d = a.distance(&b);
+            prop_assert!((d - b.distance(&a)).abs() < 1e-9);
+            prop_assert!(d >= a.gap(&b) - 1e-9, "distance {} below the SAT gap {}", d, a.gap(&b));
+            if a.overlaps(&b) {
+                prop_assert_eq!(d, 0.0);
+            } else {
+                // Brute force: points every ≤ 2 cm along both boundaries. The sampled minimum
+                // is at least the exact distance and exceeds it by at most the spacing.
+                let pts = |o: &Obb| {
+                    let c = o.corners();
+                    let mut v = Vec::new();
+                    for i in 0..4 {
+                        let (p, q) = (c[i], c[(i + 1) % 4]);
+                        let n = ((q.0 - p.0).hypot(q.1 - p.1) / 0.02).ceil() as usize;
+                        v.extend((0..n).map(|k| {
+                            let f = k as f64 / n as f64;
+                            (p.0 + f * (q.0 - p.0), p.1 + f * (q.1 - p.1))
+                        }));
+                    }
+                    v
+                };
+                let (pa, pb) = (pts(&a), pts(&b));
+                let sampled = pa
+                    .iter()
+                    .flat_map(|p| pb.iter().map(move |q| (p.0 - q.0).hypot(p.1 - q.1)))
+                    .fold(f64::INFINITY, f64::min);
+                prop_assert!(sampled >= d - 1e-9, "sampled {} below exact {}", sampled, d);
+                prop_assert!(sampled <= d + 0.021, "sampled {} far above exact {}", sampled, d);
+            }
         }
     }
 }

@@ -20,9 +20,9 @@ from the folder the scan ran in (`events.csv` names the logs by the paths `scan`
 It reads the corpus's own bags: times are log times from the first message (the corpus writes
 each header stamp equal to its log time), the ego's id and size come from the
 `mlcp_audit.ego` metadata record, and no object shares the ego's id. The gaps are the true
-distances between the boxes at the 10 Hz samples; `scan`'s `min_gap_m` is a lower bound on
-that distance (the largest separating gap over the axes, exact for aligned boxes) sampled every
-0.05 s, so the two can differ when the boxes are offset both along and across.
+distances between the boxes at the 10 Hz samples; `scan`'s `min_gap_m` is the same distance
+on its conditioned tracks every 0.05 s (before stop 30 it was a separating-axis lower bound that
+read short when the boxes were offset both along and across).
 """
 
 import argparse

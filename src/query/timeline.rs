@@ -178,7 +178,7 @@ pub fn actor_timeline(
         let (evs, evd, _) = road.kin(&e);
         let (ovs, ovd, _) = road.kin(&o);
         let box_gap = Obb::new(e.x, e.y, e.yaw, e.length, e.width)
-            .gap(&Obb::new(o.x, o.y, o.yaw, o.length, o.width));
+            .distance(&Obb::new(o.x, o.y, o.yaw, o.length, o.width));
         let ttc_s = ttc.ttc(&e, &o);
         let (s_m, d_m) = road.sd(o.x, o.y);
         rows.push(ActorRow {

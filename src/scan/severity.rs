@@ -9,10 +9,10 @@
 //! - `closing_speed_mps`: the rate at which the distance between the two box centres shrinks,
 //!   `−(Δp · Δv) / |Δp|` (m/s, positive when approaching), at the collision for collisions and
 //!   for the alert that preceded one; for other alerts at the time of the smallest gap.
-//! - `min_gap_m`: the smallest gap between the two boxes ([`crate::geom::Obb::gap`], 0 at
-//!   contact) sampled every 0.05 s over the approach. `Obb::gap` is the largest separating gap
-//!   over the four axes: a lower bound on the boxes' distance, exact when they are aligned or
-//!   offset along one axis only (a corner-to-corner offset reads less than the true distance).
+//! - `min_gap_m`: the smallest distance between the two boxes ([`crate::geom::Obb::distance`],
+//!   0 at contact) sampled every 0.05 s over the approach. Before stop 30 it was
+//!   [`crate::geom::Obb::gap`], the largest separating gap over the four axes, a lower bound
+//!   that read less than the true distance when the boxes were offset both along and across.
 //! - `min_ttc_s`: the smallest constant-velocity time-to-collision over the approach
 //!   ([`super::TtcRule::ttc`] with a 10 s horizon); `None` when the boxes would not touch within
 //!   10 s at any sample.
@@ -99,7 +99,7 @@ pub fn severity(ev: &Event, lead_s: f64, ego: &ActorTrack, other: &ActorTrack) -
         let (Some(e), Some(o)) = (ego.at(t), other.at(t)) else {
             continue;
         };
-        let gap = e.obb().gap(&o.obb());
+        let gap = e.obb().distance(&o.obb());
         if min_gap.is_none_or(|(g, _)| gap < g) {
             min_gap = Some((gap, t));
         }
