@@ -164,6 +164,12 @@ mod tests {
         false
     }
 
+    /// A box centred within ±`r` m of the origin, any heading, 0.5–6 m long and 0.5–3 m wide.
+    fn obb_within(r: f64) -> impl Strategy<Value = Obb> {
+        (-r..r, -r..r, -3.2..3.2f64, 0.5..6.0f64, 0.5..3.0f64)
+            .prop_map(|(x, y, yaw, l, w)| Obb::new(x, y, yaw, l, w))
+    }
+
     #[test]
     fn aligned_boxes() {
         let a = Obb::new(0.0, 0.0, 0.0, 4.5, 1.8);
@@ -202,13 +208,7 @@ mod tests {
 
     proptest! {
         #[test]
-        fn sat_agrees_with_brute_force(
-            ax in -5.0..5.0f64, ay in -5.0..5.0f64, ayaw in -3.2..3.2f64,
-            bx in -5.0..5.0f64, by in -5.0..5.0f64, byaw in -3.2..3.2f64,
-            al in 0.5..6.0f64, aw in 0.5..3.0f64, bl in 0.5..6.0f64, bw in 0.5..3.0f64,
-        ) {
-            let a = Obb::new(ax, ay, ayaw, al, aw);
-            let b = Obb::new(bx, by, byaw, bl, bw);
+        fn sat_agrees_with_brute_force(a in obb_within(5.0), b in obb_within(5.0)) {
             let sat = a.overlaps(&b);
             // Skip razor-thin contacts where floating point decides.
             let g = a.separation(&b);
@@ -223,12 +223,9 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
         fn distance_is_the_smallest_distance_between_the_boundaries(
-            ax in -8.0..8.0f64, ay in -8.0..8.0f64, ayaw in -3.2..3.2f64,
-            bx in -8.0..8.0f64, by in -8.0..8.0f64, byaw in -3.2..3.2f64,
-            al in 0.5..6.0f64, aw in 0.5..3.0f64, bl in 0.5..6.0f64, bw in 0.5..3.0f64,
+            a in obb_within(8.0),
+            b in obb_within(8.0),
         ) {
-            let a = Obb::new(ax, ay, ayaw, al, aw);
-            let b = Obb::new(bx, by, byaw, bl, bw);
             let d = a.distance(&b);
             prop_assert!((d - b.distance(&a)).abs() < 1e-9);
             prop_assert!(d >= a.gap(&b) - 1e-9, "distance {} below the SAT gap {}", d, a.gap(&b));
