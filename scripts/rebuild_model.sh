@@ -3,11 +3,12 @@
 # recipe, then training with the settings chosen on validation data (README, "The bundled
 # model"). The alert threshold 0.3 was chosen on the SUMO ordinary corpus's validation part
 # (reports/eval-transfer-choice/selection_rule.md, stop 27), so it is stored, not re-fitted.
-# The default alert policy, the model at 0.4 or the TTC rule at 2.5 s, was chosen on the same
+# The default alert policy, the model at 0.45 (0.4 until stop 30) or the TTC rule at 2.5 s, was chosen on the same
 # validation logs (selection_rule.md, stop 28) and is stored on the card too, with the TTC
 # rule's lateral cap of 1.5 s (chosen on validation at 16:01 and tested once on the third
 # hold-outs, stop 28; adopted in stop 29) and its extrapolation of accelerations (chosen on
-# validation in stop 29, rule log 18:25-18:28).
+# validation in stop 29, rule log 18:25-18:28). The union's model threshold moved from 0.4 to
+# 0.45 in stop 30 (chosen on every spent SUMO set pooled as validation, rule log 21:06-21:07).
 # Usage: scripts/rebuild_model.sh [DATA_DIR]   (default data/gen-default; gitignored)
 set -eu
 cd "$(dirname "$0")/.."
@@ -18,4 +19,4 @@ rm -rf "$data"
 "$bin" generate --seed 0 --scenarios 60 --out "$data"
 "$bin" train --data "$data" --out models/default.mlcp --seed 0 --max-depth 16 --min-samples-leaf 10 \
     --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.05 --threshold 0.3 \
-    --or-ttc 2.5 --or-ttc-threshold 0.4 --or-ttc-lateral 1.5 --or-ttc-accel
+    --or-ttc 2.5 --or-ttc-threshold 0.45 --or-ttc-lateral 1.5 --or-ttc-accel

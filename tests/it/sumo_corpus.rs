@@ -3,7 +3,7 @@
 //! formats, finds every truth collision at the truth's contact time (± 0.1 s) for the truth's
 //! pair and no collision elsewhere, and the CSV and MCAP copies of a log give the same events.
 //! The same holds for the extra validation corpus (`validation/sumo-extra/`, MCAP only) and the
-//! fresh collision hold-outs (`validation/sumo-fresh/` and `sumo-fresh2/` to `sumo-fresh5/`,
+//! fresh collision hold-outs (`validation/sumo-fresh/` and `sumo-fresh2/` to `sumo-fresh6/`,
 //! MCAP only, every log reported).
 //! `eval --experiment transfer` runs on the validation part and writes its reports.
 
@@ -188,6 +188,18 @@ fn the_fourth_fresh_collision_hold_out_reads_and_matches_its_truth() {
 fn the_fifth_fresh_collision_hold_out_reads_and_matches_its_truth() {
     one_split_corpus_matches_truth(
         "validation/sumo-fresh5",
+        "reported",
+        100,
+        "a hold-out: every log in the reported split",
+    );
+}
+
+/// The sixth fresh collision hold-out (`validation/sumo-fresh6/`, seed 79, built in stop 30
+/// after its use was declared, to test the union's model threshold 0.45 once).
+#[test]
+fn the_sixth_fresh_collision_hold_out_reads_and_matches_its_truth() {
+    one_split_corpus_matches_truth(
+        "validation/sumo-fresh6",
         "reported",
         100,
         "a hold-out: every log in the reported split",
@@ -382,6 +394,17 @@ fn the_fourth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
 fn the_fifth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
     ordinary_truth_is_committed(
         "validation/sumo-ordinary-fresh5",
+        &[("reported", 180), ("validation", 0)],
+    );
+}
+
+/// The sixth fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh6/`, built by
+/// `build_corpus.py --seed 83 --ordinary-only 180 --all-reported --mcap-only` in stop 30, for
+/// the test of the union's model threshold 0.45): 180 logs, three hours, all reported.
+#[test]
+fn the_sixth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
+    ordinary_truth_is_committed(
+        "validation/sumo-ordinary-fresh6",
         &[("reported", 180), ("validation", 0)],
     );
 }
