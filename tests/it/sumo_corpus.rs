@@ -449,3 +449,82 @@ fn the_rebuilt_ordinary_corpus_matches_its_checksums_and_has_no_collision() {
         );
     }
 }
+
+/// The corpus's truth comes from its own box geometry (`scripts/sumo/boxes.py`), written apart
+/// from mlcp-audit's on purpose. The two must still agree on what they both measure: on 300
+/// random pairs of boxes (seeded), the script's overlap test and smallest gap equal
+/// [`mlcp_audit::geom::Obb::overlaps`] and [`mlcp_audit::geom::Obb::distance`] (the distance
+/// `scan` writes as `min_gap_m`). Needs `python3` (CI installs it); the script's self-test
+/// runs first.
+#[test]
+fn the_corpus_box_geometry_agrees_with_ours() {
+    use mlcp_audit::geom::Obb;
+    use rand::{Rng, SeedableRng};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/sumo");
+    let o = std::process::Command::new("python3")
+        .arg(root.join("boxes.py"))
+        .output()
+        .expect("python3 runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut rng = rand::rngs::StdRng::seed_from_u64(13);
+    let mut boxes = || {
+        Obb::new(
+            rng.gen_range(-6.0..6.0),
+            rng.gen_range(-6.0..6.0),
+            rng.gen_range(-3.2..3.2),
+            rng.gen_range(3.5..18.0),
+            rng.gen_range(1.5..2.6),
+        )
+    };
+    let pairs: Vec<(Obb, Obb)> = (0..300).map(|_| (boxes(), boxes())).collect();
+    let mut input = String::new();
+    for (a, b) in &pairs {
+        for o in [a, b] {
+            input.push_str(&format!(
+                "{:?} {:?} {:?} {:?} {:?} ",
+                o.cx, o.cy, o.yaw, o.length, o.width
+            ));
+        }
+        input.push('\n');
+    }
+    let script = "import sys\nsys.path.insert(0, sys.argv[1])\nimport boxes\n\
+        for line in sys.stdin:\n    v = [float(x) for x in line.split()]\n    \
+        a, b = boxes.corners(*v[:5]), boxes.corners(*v[5:])\n    \
+        print(int(boxes.overlap(a, b)), repr(boxes.gap(a, b)))\n";
+    let mut child = std::process::Command::new("python3")
+        .args(["-c", script, root.to_str().unwrap()])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("python3 runs");
+    use std::io::Write;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), pairs.len());
+    let mut overlapping = 0;
+    for ((a, b), line) in pairs.iter().zip(lines) {
+        let (ov, gap) = line.split_once(' ').unwrap();
+        let gap: f64 = gap.parse().unwrap();
+        let what = format!(
+            "{a:?} {b:?}: script {line}, ours {} {}",
+            a.overlaps(b),
+            a.distance(b)
+        );
+        assert_eq!(ov == "1", a.overlaps(b), "{what}");
+        assert!((gap - a.distance(b)).abs() < 1e-9, "{what}");
+        overlapping += usize::from(a.overlaps(b));
+    }
+    // Both kinds of pair are tested.
+    assert!(
+        overlapping > 30 && overlapping < 270,
+        "{overlapping} of 300 overlap"
+    );
+}
