@@ -126,16 +126,16 @@ fn main() -> anyhow::Result<()> {
         .par_iter()
         .filter_map(|&(f, s)| simulate_family(f, s, &space))
         .collect();
-    let load = || {
-        o.model
-            .load()
-            .with_context(|| format!("loading {}", o.model))
-    };
-    let mlcp = MlcpScorer::new(load()?.model);
+    let model = o
+        .model
+        .load()
+        .with_context(|| format!("loading {}", o.model))?
+        .model;
     // What `scan` runs by default: the card's alert policy (the model alone without one).
     let (policy, _) = Policy::Stored
-        .scorer(load()?.model, None, None)
+        .scorer(model.clone(), None, None)
         .map_err(anyhow::Error::msg)?;
+    let mlcp = MlcpScorer::new(model);
     let ttc = TtcRule::default();
     let (settings, fault) = (ScanSettings::default(), FaultConfig::default());
     let scorers: [&dyn WindowScorer; 3] = [&mlcp, policy.as_ref(), &ttc];

@@ -54,8 +54,6 @@ def read_log(path):
             if m.name == "mlcp_audit.ego":
                 ego_id = int(m.metadata.get("actor_id", 0))
                 ego_size = (float(m.metadata["length"]), float(m.metadata["width"]))
-        f.seek(0)
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
         t0 = None
         for schema, _channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
             if t0 is None:

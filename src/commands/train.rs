@@ -173,6 +173,25 @@ pub fn forest_params(args: &TrainArgs) -> anyhow::Result<ForestParams> {
 }
 
 /// The command line that reproduces a model with these resolved settings.
+/// The alert-policy flags as given (` --or-ttc S --or-ttc-threshold P [--or-ttc-lateral L]
+/// [--or-ttc-accel]`, each only when set): for the card's command and its policy's method.
+fn or_ttc_flags(args: &TrainArgs) -> String {
+    let mut c = String::new();
+    if let Some(s) = args.or_ttc {
+        c.push_str(&format!(" --or-ttc {s}"));
+    }
+    if let Some(p) = args.or_ttc_threshold {
+        c.push_str(&format!(" --or-ttc-threshold {p}"));
+    }
+    if let Some(l) = args.or_ttc_lateral {
+        c.push_str(&format!(" --or-ttc-lateral {l}"));
+    }
+    if args.or_ttc_accel {
+        c.push_str(" --or-ttc-accel");
+    }
+    c
+}
+
 fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     let backend = match p.backend {
         Backend::Cart => "cart",
@@ -214,18 +233,7 @@ fn reproduce_command(args: &TrainArgs, p: &ForestParams) -> String {
     if let Some(p) = args.threshold {
         c.push_str(&format!(" --threshold {p}"));
     }
-    if let Some(s) = args.or_ttc {
-        c.push_str(&format!(" --or-ttc {s}"));
-    }
-    if let Some(p) = args.or_ttc_threshold {
-        c.push_str(&format!(" --or-ttc-threshold {p}"));
-    }
-    if let Some(l) = args.or_ttc_lateral {
-        c.push_str(&format!(" --or-ttc-lateral {l}"));
-    }
-    if args.or_ttc_accel {
-        c.push_str(" --or-ttc-accel");
-    }
+    c.push_str(&or_ttc_flags(args));
     if !args.ablate.is_empty() {
         let names: Vec<&str> = args.ablate.iter().map(|n| n.trim()).collect();
         c.push_str(&format!(" --ablate {}", names.join(",")));
@@ -505,11 +513,8 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
                 ttc_lateral_s: args.or_ttc_lateral,
                 ttc_accel: args.or_ttc_accel,
                 method: format!(
-                    "given by `train --or-ttc {ttc_s} --or-ttc-threshold {threshold}{}{}`, chosen outside training (e.g. on validation logs)",
-                    args.or_ttc_lateral
-                        .map(|l| format!(" --or-ttc-lateral {l}"))
-                        .unwrap_or_default(),
-                    if args.or_ttc_accel { " --or-ttc-accel" } else { "" }
+                    "given by `train{}`, chosen outside training (e.g. on validation logs)",
+                    or_ttc_flags(args)
                 ),
             }),
         recipe: crate::mlcp::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {

@@ -306,19 +306,16 @@ impl ModelCard {
             );
         }
         if let Some(a) = &self.alert_policy {
+            let along = if a.ttc_accel {
+                "each vehicle extrapolated with its acceleration along its path (a braking one stops)"
+            } else {
+                "at constant velocity"
+            };
             let motion = match a.ttc_lateral_s {
                 Some(l) => format!(
-                    "at constant velocity, the other's motion across the ego's heading for at most **{l} s** of it"
+                    "{along}, the other's motion across the ego's heading for at most **{l} s** of it"
                 ),
-                None => "at constant velocity".into(),
-            };
-            let motion = if a.ttc_accel {
-                motion.replace(
-                    "at constant velocity",
-                    "each vehicle extrapolated with its acceleration along its path (a braking one stops)",
-                )
-            } else {
-                motion
+                None => along.to_string(),
             };
             let _ = writeln!(
                 s,

@@ -57,7 +57,7 @@ fn off_grid_note(r: &QueryReport) -> String {
         .ego
         .rows
         .iter()
-        .filter(|e| ((e.t / step) - (e.t / step).round()).abs() > 1e-6)
+        .filter(|e| super::timeline::off_grid(e.t, step))
         .map(|e| format!("{:.2} s", e.t))
         .collect();
     match extra.len() {

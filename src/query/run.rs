@@ -7,7 +7,7 @@ use super::perturb::{PerturbScene, BASE_LEAD_S};
 use super::report::*;
 use super::search::perturbation_counterfactual;
 use super::select::choose;
-use super::timeline::{actor_timeline, ego_timeline, is_nearby, RoadFrame, TimelineCtx};
+use super::timeline::{actor_timeline, ego_timeline, is_nearby, off_grid, RoadFrame, TimelineCtx};
 use super::{QueryError, QuerySettings};
 use crate::condition::{condition_frame, Conditioned};
 use crate::fault::{attribute_span, FaultVerdict, Party};
@@ -457,13 +457,12 @@ fn timeline_times(w0: f64, w1: f64, r: f64, events: &[Event]) -> Vec<f64> {
     let mut times: Vec<f64> = ((w0 / r - 1e-9).ceil() as i64..=(w1 / r + 1e-9).floor() as i64)
         .map(|k| k as f64 * r)
         .collect();
-    let off_grid = |t: f64| ((t / r) - (t / r).round()).abs() > 1e-6;
     times.extend(
         events
             .iter()
             .filter(|e| e.kind == EventKind::Alert)
             .map(|e| e.start_t)
-            .filter(|&t| t >= w0 - 1e-9 && t <= w1 + 1e-9 && off_grid(t)),
+            .filter(|&t| t >= w0 - 1e-9 && t <= w1 + 1e-9 && off_grid(t, r)),
     );
     times.sort_by(f64::total_cmp);
     times.dedup_by(|a, b| (*a - *b).abs() < 1e-9);

@@ -233,7 +233,7 @@ fn timeline_scores_are_the_scans_scores_under_tracker_noise() {
                 .expect(&what);
             assert!((first - e.start_t).abs() < 1e-9, "{what}");
             let r_s = rule.timing().step_s;
-            if ((e.start_t / r_s) - (e.start_t / r_s).round()).abs() > 1e-6 {
+            if timeline::off_grid(e.start_t, r_s) {
                 off_grid += 1;
             }
             assert!(

@@ -17,6 +17,12 @@ pub const TTC_HORIZON_S: f64 = 10.0;
 /// Step of the lane-change and braking detection (s).
 const FINE_STEP_S: f64 = 0.05;
 
+/// True when `t` lies between two steps of the model's grid k·`step` (an alert start that
+/// `scan` refined, [`ScanSettings::start_substeps`]).
+pub fn off_grid(t: f64, step: f64) -> bool {
+    ((t / step) - (t / step).round()).abs() > 1e-6
+}
+
 /// What the timeline needs besides the tracks.
 pub struct TimelineCtx<'a> {
     pub scorer: &'a dyn WindowScorer,

@@ -180,6 +180,26 @@ impl Cols<'_> {
     }
 }
 
+/// " (lateral 1.5 s, with accelerations)": how the summary's TTC rule extrapolates, if not
+/// plainly at constant velocity over the whole horizon.
+fn ttc_details(v: &serde_json::Value) -> String {
+    let mut how = Vec::new();
+    if let Some(l) = v
+        .pointer("/model_card/ttc_lateral_s")
+        .and_then(|x| x.as_f64())
+    {
+        how.push(format!("lateral {l} s"));
+    }
+    if v.pointer("/model_card/ttc_accel").and_then(|x| x.as_bool()) == Some(true) {
+        how.push("with accelerations".to_string());
+    }
+    if how.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", how.join(", "))
+    }
+}
+
 fn read_summary(dir: &Path, has_traces: bool) -> Result<ScanInfo, ReportError> {
     let path = dir.join("summary.json");
     let text = std::fs::read_to_string(&path).map_err(|e| ReportError::Io {
@@ -211,23 +231,7 @@ fn read_summary(dir: &Path, has_traces: bool) -> Result<ScanInfo, ReportError> {
                 v.pointer("/model_card/ttc_s")
                     .and_then(|x| x.as_f64())
                     .unwrap_or(f64::NAN),
-                {
-                    let mut how = Vec::new();
-                    if let Some(l) = v
-                        .pointer("/model_card/ttc_lateral_s")
-                        .and_then(|x| x.as_f64())
-                    {
-                        how.push(format!("lateral {l} s"));
-                    }
-                    if v.pointer("/model_card/ttc_accel").and_then(|x| x.as_bool()) == Some(true) {
-                        how.push("with accelerations".to_string());
-                    }
-                    if how.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" ({})", how.join(", "))
-                    }
-                }
+                ttc_details(&v)
             ),
             _ => card_kind,
         },
