@@ -34,6 +34,11 @@ pub enum Experiment {
     /// the SUMO corpus (`--corpus`, `--part`): recall ≥ 1 s / ≥ 3 s per family, near misses
     /// alerted, false alerts per hour, and the threshold curve. Needs no `--data`.
     Transfer,
+    /// The policy on recorded traffic without a known crash (`--recorded`, `--part`), each
+    /// vehicle as the ego: every alert judged from the recorded trajectories (serious conflict
+    /// or false alert), false alerts per vehicle-hour per dataset and road type, and a sweep of
+    /// the model's threshold against recall on the SUMO corpus (`--corpus`). Needs no `--data`.
+    RealTraffic,
 }
 
 /// Arguments of `mlcp-audit eval`.
@@ -87,6 +92,21 @@ pub struct EvalArgs {
     /// `transfer`: the card's policy's TTC rule extrapolates at constant velocity.
     #[arg(long)]
     pub no_ttc_accel: bool,
+    /// `real-traffic`: the recorded corpus (manifest.csv and one folder per part).
+    #[arg(long, value_name = "DIR", default_value = "validation/recorded")]
+    pub recorded: PathBuf,
+    /// `real-traffic`: the model thresholds of the sweep (comma-separated), each scored on the
+    /// recorded part and on the SUMO corpus's reported part (`--corpus`).
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        default_value = "0.45,0.55,0.65,0.75,0.85"
+    )]
+    pub sweep: Vec<f64>,
+    /// `real-traffic`: no threshold sweep (and no SUMO corpus needed).
+    #[arg(long)]
+    pub no_sweep: bool,
     /// Which experiment to run.
     #[arg(long, value_enum, default_value = "all")]
     pub experiment: Experiment,
@@ -129,6 +149,9 @@ fn write(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
 pub fn run(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     if args.experiment == Experiment::Transfer {
         return run_transfer(ctx, args);
+    }
+    if args.experiment == Experiment::RealTraffic {
+        return run_real_traffic(ctx, args);
     }
     let data = args
         .data
@@ -362,4 +385,109 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     print!("{md}");
     ctx.note(format!("reports in {}", args.out.display()));
     Ok(Outcome::CLEAN)
+}
+
+fn run_real_traffic(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
+    use crate::mlcp::real_traffic::{self as rt, RealTraffic, SweepPoint};
+    let source = ModelSource::resolve(args.model.as_deref());
+    let loaded = source
+        .load()
+        .with_context(|| format!("loading the model: {source}"))?;
+    let (model, sha256) = (loaded.model, loaded.sha256);
+    let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
+    let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
+    let (scorer, _) = policy
+        .scorer_with(
+            model,
+            lateral,
+            super::scan::accel_flag(args.ttc_accel, args.no_ttc_accel),
+            None,
+        )
+        .map_err(anyhow::Error::msg)?;
+    let thresholds: &[f64] = if args.no_sweep { &[] } else { &args.sweep };
+    for &p in thresholds {
+        if !(0.0..1.0).contains(&p) {
+            anyhow::bail!("--sweep {p}: a threshold must be in [0, 1)");
+        }
+    }
+    let scorer = scorer.as_ref();
+    let fault = crate::fault::FaultConfig::default();
+    let scenes = rt::load_manifest(&args.recorded, args.part)?;
+    let part = format!("{:?}", args.part).to_lowercase();
+    ctx.note(format!(
+        "real traffic: {} {part} scenes of {}, scored as `{}`",
+        scenes.len(),
+        args.recorded.display(),
+        scorer.name()
+    ));
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let scan = |threshold: Option<f64>, what: &str| {
+        let pb = ctx.progress(scenes.len() as u64, what);
+        let tick = || pb.inc(1);
+        let r = rt::scan_scenes(&scenes, scorer, threshold, &fault, &tick);
+        pb.finish_and_clear();
+        r
+    };
+    let results = scan(None, "scenes");
+    let mut sweep = Vec::new();
+    // The sweep's recall: the SUMO corpus's reported part, scanned as `eval --experiment
+    // transfer` scans it.
+    let sumo_part = "reported";
+    if !thresholds.is_empty() {
+        let logs = corpus::load(&args.corpus, Part::Reported, args.corpus_format)?;
+        let truths: Vec<_> = logs.iter().map(|l| l.truth.known()).collect();
+        for &th in thresholds {
+            let rec = scan(Some(th), &format!("scenes at {th:.2}"));
+            let all = rt::row("all", &rec, |_| true);
+            let settings = crate::scan::ScanSettings {
+                parallel_pairs: false,
+                threshold: Some(th),
+                ..Default::default()
+            };
+            let r = transfer::score(&logs, &truths, scorer, th, &settings, &fault)?;
+            sweep.push(SweepPoint {
+                threshold: th,
+                false_per_vehicle_hour: all.false_per_vehicle_hour.value.unwrap_or(f64::NAN),
+                false_alerts: all.false_alerts,
+                vehicle_hours: all.vehicle_hours,
+                sumo_recall_1s: r.all().recall_1s,
+                sumo_collisions: r.all().collisions,
+            });
+            ctx.note(format!(
+                "threshold {th:.2}: {:.2} false alerts per vehicle-hour, SUMO recall >= 1 s {:.3}",
+                all.false_per_vehicle_hour.value.unwrap_or(f64::NAN),
+                r.all().recall_1s
+            ));
+        }
+    }
+    let report = RealTraffic {
+        part,
+        scorer: scorer.name(),
+        model: format!("{} (SHA-256 {sha256})", source.label()),
+        threshold: scorer.threshold(),
+        rows: rt::rows(&results),
+        scenes: results,
+        sweep,
+        sumo_part: sumo_part.into(),
+    };
+    let md = rt::markdown(&report);
+    write(&args.out, "real_traffic.md", &md)?;
+    write(&args.out, "real_traffic.csv", &rt::rows_csv(&report))?;
+    write(
+        &args.out,
+        "real_traffic_alerts.csv",
+        &rt::alerts_csv(&report),
+    )?;
+    let json = serde_json::to_string_pretty(&report)
+        .context("cannot serialise the real-traffic result")?;
+    write(&args.out, "real_traffic.json", &json)?;
+    rt::plot_sweep(&report, &args.out.join("real_traffic_sweep"))?;
+    print!("{md}");
+    ctx.note(format!("reports in {}", args.out.display()));
+    let failed = report.scenes.iter().filter(|s| s.error.is_some()).count();
+    Ok(Outcome {
+        findings: false,
+        input_errors: failed > 0,
+    })
 }

@@ -403,6 +403,8 @@ fn totals_of(tables: &[DataFrame; 3]) -> anyhow::Result<Totals> {
             .filter(|&i| collision(i) && evidence[i].contains(ENDS_AT_CONTACT))
             .count(),
         contacts: count(&kind, "contact"),
+        artefacts: count(&kind, "artefact"),
+        ends_close: count(&kind, "ends_close"),
         alerted_1s: alerted(1.0),
         alerted_3s: alerted(3.0),
         duration_s: sum("duration_s")?,

@@ -132,6 +132,9 @@ impl ConditionConfig {
 #[derive(Clone, Debug)]
 pub struct Conditioned {
     pub frame: TrajectoryFrame,
+    /// The frame as it was recorded (its columns are shared, not copied): the test of whether
+    /// the recorded boxes touch where the conditioned ones do ([`crate::scan::contact`]).
+    pub raw: TrajectoryFrame,
     /// Gaps longer than `max_gap_s` over all tracks.
     pub n_gaps: usize,
     pub max_gap_s: f64,
@@ -195,9 +198,11 @@ pub fn condition_frame(
             condition_track(tr, cfg, s, cols)
         });
     let n_gaps = tracks.iter().map(|tr| tr.n_gaps(cfg.max_gap_s)).sum();
+    let raw = frame.clone();
     let frame = frame.with_kinematics(f)?;
     Ok(Conditioned {
         frame,
+        raw,
         n_gaps,
         max_gap_s: cfg.max_gap_s,
     })

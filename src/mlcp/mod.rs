@@ -37,6 +37,7 @@ pub mod lstm;
 pub mod lstm_net;
 pub mod metrics;
 mod model;
+pub mod real_traffic;
 pub mod recipe;
 pub mod report;
 pub mod seq_training;

@@ -83,7 +83,13 @@ pub fn query(
         Some(w1 + CUT_AFTER_S.max(crate::road::CONTEXT_S)),
         None,
     )?;
+    let raw = whole.raw.cut(
+        Some(w0 - before - crate::road::CONTEXT_S),
+        Some(w1 + CUT_AFTER_S.max(crate::road::CONTEXT_S)),
+        None,
+    )?;
     let cut = Conditioned {
+        raw,
         n_gaps: cut_frame
             .tracks()
             .iter()

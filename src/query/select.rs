@@ -60,10 +60,22 @@ pub fn egos(frame: &TrajectoryFrame, ego: Option<u64>) -> Result<Vec<u64>, Query
 
 /// Every collision `scan` would report, in time order: the first contact of each ego–other pair
 /// (each unordered pair once when every vehicle is an ego), found as `scan` finds them (issue
-/// 12): on the conditioned frame (`conditioned`, the one the query scans), mere contacts left out.
-pub fn collisions(conditioned: &TrajectoryFrame, egos: &[u64], step_s: f64) -> Vec<Contact> {
+/// 12): on the conditioned frame (`conditioned`, the one the query scans), checked against the
+/// recorded one (`raw`), contacts, track artefacts and close log ends left out.
+pub fn collisions(
+    raw: &TrajectoryFrame,
+    conditioned: &TrajectoryFrame,
+    egos: &[u64],
+    step_s: f64,
+) -> Vec<Contact> {
     let touch = crate::scan::contact::ContactConfig::default();
     let tracks = conditioned.tracks();
+    let raw_tracks = raw.tracks();
+    let raw_of = |i: usize| {
+        raw_tracks
+            .get(i)
+            .filter(|r| r.actor_id == tracks[i].actor_id)
+    };
     let pairs: Vec<(usize, usize)> = tracks
         .iter()
         .enumerate()
@@ -82,9 +94,10 @@ pub fn collisions(conditioned: &TrajectoryFrame, egos: &[u64], step_s: f64) -> V
     let mut out: Vec<Contact> = pairs
         .par_iter()
         .filter_map(|&(e, o)| {
-            crate::scan::collision::contacts(&tracks[e], &tracks[o], step_s, &touch)
+            let raw = raw_of(e).zip(raw_of(o));
+            crate::scan::collision::contacts(&tracks[e], &tracks[o], raw, step_s, &touch)
                 .into_iter()
-                .find(|(_, f)| !f.is_contact)
+                .find(|(_, f)| f.is_collision())
                 .map(|(t, _)| Contact {
                     t,
                     ego_id: tracks[e].actor_id,
@@ -154,7 +167,7 @@ fn nth_collision(
     s: &QuerySettings,
 ) -> Result<Chosen, QueryError> {
     let egos = egos(frame, s.ego)?;
-    let all = collisions(conditioned, &egos, s.scan.contact_step_s);
+    let all = collisions(frame, conditioned, &egos, s.scan.contact_step_s);
     let Some(c) = n.checked_sub(1).and_then(|i| all.get(i)) else {
         return Err(QueryError::NoSuchCollision {
             n,
@@ -194,7 +207,10 @@ fn nth_collision(
 /// else the end of its prediction horizon (last alerting window + X).
 pub fn event_moment(e: &Event, lead_s: f64) -> f64 {
     match (e.kind, e.collision_t) {
-        (EventKind::Collision | EventKind::Contact, _) => e.start_t,
+        (
+            EventKind::Collision | EventKind::Contact | EventKind::Artefact | EventKind::EndsClose,
+            _,
+        ) => e.start_t,
         (EventKind::Alert, Some(tc)) => tc,
         (EventKind::Alert, None) => e.end_t + lead_s,
     }

@@ -325,8 +325,9 @@ fn read_events(dir: &Path, scan: usize) -> Result<Vec<EventRec>, ReportError> {
         let counter = seen.entry(log_i.clone()).or_insert(0);
         *counter += 1;
         let kind_i = kind[i].as_deref().unwrap_or("");
-        // Contacts (touches that are not crashes) are listed by `scan`, not counted here.
-        if kind_i == "contact" {
+        // Contacts, track artefacts and close log ends (touches or near touches that are not
+        // crashes) are listed by `scan`, not counted here.
+        if matches!(kind_i, "contact" | "artefact" | "ends_close") {
             continue;
         }
         if kind_i != "alert" && kind_i != "collision" {
@@ -334,7 +335,7 @@ fn read_events(dir: &Path, scan: usize) -> Result<Vec<EventRec>, ReportError> {
                 path: path.clone(),
                 column: "kind".into(),
                 message: format!(
-                    "row {}: `{kind_i}` is not alert, collision or contact",
+                    "row {}: `{kind_i}` is not alert, collision, contact, artefact or ends_close",
                     i + 1
                 ),
             });

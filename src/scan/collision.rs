@@ -78,12 +78,14 @@ pub fn first_contact_from(a: &ActorTrack, b: &ActorTrack, step_s: f64, from: f64
 const MAX_CONTACTS: usize = 100;
 
 /// Every touch of `a` and `b` in time order, up to and including the first that is a
-/// collision ([`super::contact::assess`]): after a mere contact the search goes on from the
-/// moment the boxes separate; with no further touch, a log cut just before an impact ends in
-/// a collision ([`super::contact::at_log_end`]).
+/// collision ([`super::contact::assess`]): after a contact or a track artefact the search goes
+/// on from the moment the boxes separate; with no further touch, a log that ends with the boxes
+/// close and closing adds an `ends_close` touch ([`super::contact::at_log_end`]). `raw`: the two
+/// vehicles' recorded tracks, for the smoothing-only test.
 pub fn contacts(
     a: &ActorTrack,
     b: &ActorTrack,
+    raw: Option<(&ActorTrack, &ActorTrack)>,
     step_s: f64,
     cfg: &super::contact::ContactConfig,
 ) -> Vec<(f64, super::contact::ContactFigures)> {
@@ -94,9 +96,9 @@ pub fn contacts(
             out.extend(super::contact::at_log_end(a, b, cfg));
             break;
         };
-        let figs = super::contact::assess(a, b, tc, cfg);
+        let figs = super::contact::assess(a, b, tc, raw, cfg);
         out.push((tc, figs));
-        if !figs.is_contact {
+        if figs.is_collision() {
             break;
         }
         from = tc + figs.overlap_s + step_s;

@@ -7,10 +7,23 @@
 //! vehicles |Δspeed| ≤ `max_speed_change_mps` and |Δyaw rate| ≤ `max_yaw_rate_change_radps`
 //! between the `window_s` before and the `window_s` after the contact (mean over each side).
 //! A log (track segment) that ends less than `window_s` after the contact has no "after": it
-//! stays a collision, flagged `ends_at_contact`. A log that ends with the two boxes apart by
-//! no more than `end_gap_m` and closing fast enough to touch within `end_horizon_s` (a crash
-//! recording cut at the impact, seen through tracker noise that hides the last millimetres) is
-//! also a collision at the log's end, flagged `ends_at_contact` with `gap_at_end_m`.
+//! stays a collision, flagged `ends_at_contact`.
+//!
+//! # Track artefacts
+//! Some overlaps are in the data but are no crash; each is reported as an `artefact` event with
+//! its reason ([`Artefact`]) and figures, never as a collision:
+//! - the boxes overlap at the first moment both tracks exist (a tracker's boxes that start
+//!   overlapping: nothing led up to a contact);
+//! - the boxes overlap for at least `artefact_overlap_s` with no change in either vehicle's
+//!   motion (the contact thresholds on speed and yaw rate): vehicles that crash change their
+//!   motion, boxes that only overlap drive on;
+//! - the conditioned (smoothed) boxes overlap but the recorded ones never do within
+//!   `raw_margin_s` of the overlap: the smoother made the touch, the data has none.
+//!
+//! # The end of a log
+//! A log that ends with the two boxes apart by no more than `end_gap_m` and closing fast enough
+//! to touch within `end_horizon_s` is an `ends_close` event with `gap_at_end_m`: the recording
+//! stops before it shows a contact, so no collision is reported.
 
 use super::cursor::Cursor;
 use crate::frame::ActorTrack;
@@ -32,8 +45,13 @@ pub struct ContactConfig {
     pub window_s: f64,
     /// A log ending with the boxes at most this far apart (m)…
     pub end_gap_m: f64,
-    /// …and closing so that they would touch within this time (s) ends in a collision.
+    /// …and closing so that they would touch within this time (s) is an `ends_close` event.
     pub end_horizon_s: f64,
+    /// An overlap this long (s) with no change in either vehicle's motion is a track artefact.
+    pub artefact_overlap_s: f64,
+    /// A smoothed overlap is a collision only when the recorded boxes overlap within this time
+    /// (s) of it.
+    pub raw_margin_s: f64,
 }
 
 impl Default for ContactConfig {
@@ -46,6 +64,8 @@ impl Default for ContactConfig {
             window_s: 0.5,
             end_gap_m: 0.3,
             end_horizon_s: 0.25,
+            artefact_overlap_s: 1.0,
+            raw_margin_s: 0.2,
         }
     }
 }
@@ -64,10 +84,44 @@ impl ContactConfig {
             ("contact.window_s", self.window_s),
             ("contact.end_gap_m", self.end_gap_m),
             ("contact.end_horizon_s", self.end_horizon_s),
+            ("contact.artefact_overlap_s", self.artefact_overlap_s),
+            ("contact.raw_margin_s", self.raw_margin_s),
         ]
         .into_iter()
         .find(|(_, v)| !(v.is_finite() && *v > 0.0))
     }
+}
+
+/// Why an overlap in the data is no crash (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Artefact {
+    /// The boxes overlap at the first moment both tracks exist.
+    OverlapAtFirstSample,
+    /// The boxes overlap for seconds with no change in either vehicle's motion.
+    OverlapWithoutMotionChange,
+    /// The smoothed boxes overlap, the recorded ones never do.
+    SmoothingOnly,
+}
+
+impl Artefact {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Artefact::OverlapAtFirstSample => "overlap_at_first_sample",
+            Artefact::OverlapWithoutMotionChange => "overlap_without_motion_change",
+            Artefact::SmoothingOnly => "smoothing_only",
+        }
+    }
+}
+
+/// What a touch is, as [`ContactFigures::touch`] decides it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Touch {
+    Collision,
+    Contact,
+    Artefact(Artefact),
+    /// The log ends with the boxes close and closing, not touching.
+    EndsClose,
 }
 
 /// What a first contact looked like.
@@ -90,13 +144,49 @@ pub struct ContactFigures {
     pub is_contact: bool,
     /// For a log that ends just before the boxes touch: the gap left at the end (m).
     pub gap_at_end_m: Option<f64>,
+    /// Why the overlap is a track artefact, when it is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub artefact: Option<Artefact>,
+    /// The deepest overlap of the recorded (unconditioned) boxes within `raw_margin_s` of the
+    /// smoothed overlap (m; negative: the smallest gap, they never touch), when the recorded
+    /// tracks were given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub raw_depth_m: Option<f64>,
+}
+
+impl ContactFigures {
+    /// The decision.
+    pub fn touch(&self) -> Touch {
+        if let Some(a) = self.artefact {
+            Touch::Artefact(a)
+        } else if self.gap_at_end_m.is_some() {
+            Touch::EndsClose
+        } else if self.is_contact {
+            Touch::Contact
+        } else {
+            Touch::Collision
+        }
+    }
+
+    /// A collision: a touch that is neither a contact, an artefact nor a log's close end.
+    pub fn is_collision(&self) -> bool {
+        self.touch() == Touch::Collision
+    }
 }
 
 /// Sampling step of the overlap and the before/after means (s).
 const STEP_S: f64 = 0.01;
 
-/// The figures of the contact at `tc` between `a` (ego) and `b`, and the decision.
-pub fn assess(a: &ActorTrack, b: &ActorTrack, tc: f64, cfg: &ContactConfig) -> ContactFigures {
+/// The figures of the contact at `tc` between `a` (ego) and `b`, and the decision. `raw`: the
+/// same two vehicles' recorded (unconditioned) tracks, for the smoothing-only test.
+pub fn assess(
+    a: &ActorTrack,
+    b: &ActorTrack,
+    tc: f64,
+    raw: Option<(&ActorTrack, &ActorTrack)>,
+    cfg: &ContactConfig,
+) -> ContactFigures {
+    let start = a.time_range().0.max(b.time_range().0);
     let end = a.time_range().1.min(b.time_range().1);
     let (depth, overlap) = overlap_extent(a, b, tc, end);
     let ends = end - tc < cfg.window_s;
@@ -109,6 +199,23 @@ pub fn assess(a: &ActorTrack, b: &ActorTrack, tc: f64, cfg: &ContactConfig) -> C
     };
     let is_contact =
         !ends && depth <= cfg.max_depth_m && overlap <= cfg.max_overlap_s && calm(ca) && calm(cb);
+    let raw_depth_m = raw.map(|(ra, rb)| {
+        recorded_depth(
+            ra,
+            rb,
+            tc - cfg.raw_margin_s,
+            tc + overlap + cfg.raw_margin_s,
+        )
+    });
+    let artefact = if tc <= start {
+        Some(Artefact::OverlapAtFirstSample)
+    } else if !ends && overlap >= cfg.artefact_overlap_s && calm(ca) && calm(cb) {
+        Some(Artefact::OverlapWithoutMotionChange)
+    } else if !is_contact && raw_depth_m.is_some_and(|d| d <= 0.0) {
+        Some(Artefact::SmoothingOnly)
+    } else {
+        None
+    };
     ContactFigures {
         penetration_m: depth,
         overlap_s: overlap,
@@ -119,7 +226,34 @@ pub fn assess(a: &ActorTrack, b: &ActorTrack, tc: f64, cfg: &ContactConfig) -> C
         ends_at_contact: ends,
         is_contact,
         gap_at_end_m: None,
+        artefact,
+        raw_depth_m,
     }
+}
+
+/// The deepest overlap (m; negative: the smallest gap) of the recorded boxes of `a` and `b`
+/// over `[from, to]`, at every recorded sample of either track there and every `STEP_S` in
+/// between (linear interpolation); `-inf` when the tracks share no time there.
+pub fn recorded_depth(a: &ActorTrack, b: &ActorTrack, from: f64, to: f64) -> f64 {
+    let lo = from.max(a.time_range().0).max(b.time_range().0);
+    let hi = to.min(a.time_range().1).min(b.time_range().1);
+    let mut deepest = f64::NEG_INFINITY;
+    if hi < lo {
+        return deepest;
+    }
+    let (mut ca, mut cb) = (Cursor::new(*a), Cursor::new(*b));
+    let n = ((hi - lo) / STEP_S).ceil().max(0.0) as usize;
+    let times = (0..=n)
+        .map(|k| (lo + k as f64 * STEP_S).min(hi))
+        .chain(a.t.iter().chain(b.t.iter()).copied());
+    let mut sorted: Vec<f64> = times.filter(|t| (lo..=hi).contains(t)).collect();
+    sorted.sort_by(f64::total_cmp);
+    for t in sorted {
+        if let (Some(x), Some(y)) = (ca.pose(t), cb.pose(t)) {
+            deepest = deepest.max(-x.obb().separation(&y.obb()));
+        }
+    }
+    deepest
 }
 
 /// The collision at the end of the data when the boxes end up to `end_gap_m` apart and
@@ -159,6 +293,8 @@ pub fn at_log_end(
             ends_at_contact: true,
             is_contact: false,
             gap_at_end_m: Some(gap),
+            artefact: None,
+            raw_depth_m: None,
         },
     ))
 }
@@ -224,7 +360,7 @@ mod tests {
             4.0,
         );
         let (a, b) = (f.track(0).unwrap(), f.track(1).unwrap());
-        let c = assess(&a, &b, 0.0, &ContactConfig::default());
+        let c = assess(&a, &b, 0.0, None, &ContactConfig::default());
         assert!((c.penetration_m - 0.01).abs() < 1e-6, "{c:?}");
         assert!(!c.is_contact, "a 4 s overlap is no brief touch: {c:?}");
     }
@@ -241,7 +377,7 @@ mod tests {
         );
         let (a, b) = (f.track(0).unwrap(), f.track(1).unwrap());
         let tc = super::super::collision::first_contact(&a, &b, 0.05).unwrap();
-        let c = assess(&a, &b, tc, &ContactConfig::default());
+        let c = assess(&a, &b, tc, None, &ContactConfig::default());
         assert!(c.ends_at_contact && !c.is_contact, "{c:?}");
         assert_eq!(c.ego_speed_change_mps, None);
     }
@@ -266,7 +402,7 @@ mod tests {
         let f = bump(0.009);
         let (a, b) = (f.track(0).unwrap(), f.track(1).unwrap());
         let tc = super::super::collision::first_contact(&a, &b, 0.05).unwrap();
-        let c = assess(&a, &b, tc, &ContactConfig::default());
+        let c = assess(&a, &b, tc, None, &ContactConfig::default());
         assert!((c.penetration_m - 0.009).abs() < 1e-3, "{c:?}");
         assert!(c.overlap_s > 0.0 && c.overlap_s < 0.15, "{c:?}");
         assert!(c.is_contact && !c.ends_at_contact, "{c:?}");
@@ -275,7 +411,7 @@ mod tests {
         let f = bump(0.3);
         let (a, b) = (f.track(0).unwrap(), f.track(1).unwrap());
         let tc = super::super::collision::first_contact(&a, &b, 0.05).unwrap();
-        assert!(!assess(&a, &b, tc, &ContactConfig::default()).is_contact);
+        assert!(!assess(&a, &b, tc, None, &ContactConfig::default()).is_contact);
     }
 
     #[test]
@@ -299,5 +435,41 @@ mod tests {
         // Too far, or not closing: nothing.
         assert!(run(0.4, 10.0).is_none());
         assert!(run(0.54, 0.0).is_none());
+    }
+
+    #[test]
+    fn a_smoothed_overlap_the_recorded_boxes_never_show_is_no_collision() {
+        // Conditioned: the ego runs into a stopped car (a crash by every other test). Recorded:
+        // the stopped car 20 m further on, never reached.
+        let run = |gap: f64| {
+            frame(
+                &[
+                    Script::new(0, 0.0, 0.0, 10.0).brake(0.9, 8.0),
+                    Script::new(1, 9.0 + gap, 0.0, 0.0),
+                ],
+                0.05,
+                3.0,
+            )
+        };
+        let (smoothed, recorded) = (run(0.0), run(20.0));
+        let (a, b) = (smoothed.track(0).unwrap(), smoothed.track(1).unwrap());
+        let (ra, rb) = (recorded.track(0).unwrap(), recorded.track(1).unwrap());
+        let tc = super::super::collision::first_contact(&a, &b, 0.05).expect("a touch");
+        let cfg = ContactConfig::default();
+        let alone = assess(&a, &b, tc, None, &cfg);
+        assert!(alone.is_collision(), "{alone:?}");
+        let checked = assess(&a, &b, tc, Some((&ra, &rb)), &cfg);
+        assert_eq!(
+            checked.touch(),
+            Touch::Artefact(Artefact::SmoothingOnly),
+            "{checked:?}"
+        );
+        assert!(checked.raw_depth_m.unwrap() < 0.0, "{checked:?}");
+        // Recorded boxes that touch too: a collision, with the recorded depth.
+        let same = assess(&a, &b, tc, Some((&a, &b)), &cfg);
+        assert!(
+            same.is_collision() && same.raw_depth_m.unwrap() > 0.0,
+            "{same:?}"
+        );
     }
 }

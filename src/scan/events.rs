@@ -17,6 +17,13 @@ pub enum EventKind {
     /// The boxes overlapped shallowly and briefly with no change in either vehicle's motion
     /// (a tracker's touch, not a crash: [`super::contact`]); not counted as a collision.
     Contact,
+    /// The boxes overlap in the data but it is no crash (a track artefact: from the first
+    /// sample, for seconds with no change in motion, or only after smoothing; the reason is in
+    /// the evidence, [`super::contact::Artefact`]); not counted as a collision.
+    Artefact,
+    /// The log ends with the two boxes close and closing but not touching; not a collision.
+    #[serde(rename = "ends_close")]
+    EndsClose,
 }
 
 impl EventKind {
@@ -25,6 +32,8 @@ impl EventKind {
             EventKind::Alert => "alert",
             EventKind::Collision => "collision",
             EventKind::Contact => "contact",
+            EventKind::Artefact => "artefact",
+            EventKind::EndsClose => "ends_close",
         }
     }
 }

@@ -371,15 +371,23 @@ pub fn scan_conditioned(
     let keep = |i: usize| settings.classes.contains(&tracks[i].class);
     let egos: Vec<usize> = egos.into_iter().filter(|&e| !each || keep(e)).collect();
     let scanned = |o: usize, e: usize| o != e && keep(o);
-    // (ego index, ego segment, other segment): the index picks the ego's road frame.
-    let mut pairs: Vec<(usize, ActorTrack, ActorTrack)> = Vec::new();
+    // The recorded tracks, in the same order (conditioning keeps the rows, ids and order).
+    let raw_tracks = c.raw.tracks();
+    let raw_of = |i: usize| {
+        raw_tracks
+            .get(i)
+            .filter(|r| r.actor_id == tracks[i].actor_id)
+    };
+    // (ego index, other index, ego segment, other segment): the ego's index picks its road
+    // frame.
+    let mut pairs: Vec<(usize, usize, ActorTrack, ActorTrack)> = Vec::new();
     for &e in &egos {
         for o in (0..tracks.len()).filter(|&o| scanned(o, e)) {
             for se in &segs[e] {
                 for so in &segs[o] {
                     let ((a0, a1), (b0, b1)) = (se.time_range(), so.time_range());
                     if a0.max(b0) <= a1.min(b1) {
-                        pairs.push((e, *se, *so));
+                        pairs.push((e, o, *se, *so));
                     }
                 }
             }
@@ -414,18 +422,21 @@ pub fn scan_conditioned(
     for (e, r, t) in built {
         roads[e] = Some((r, t));
     }
-    let scan_one = |batch: &mut Batch, (e, ego, other): &(usize, ActorTrack, ActorTrack)| {
-        let (road, traffic) = roads[*e].as_ref().expect("a road frame per ego");
-        let touches = collision::contacts(ego, other, settings.contact_step_s, &settings.contact);
-        let mut r = scan_pair(
-            road, traffic, ego, other, &touches, scorer, settings, fault, batch,
-        );
-        // Touches are per unordered pair: in each-vehicle mode the lower id reports them.
-        if each && ego.actor_id > other.actor_id {
-            r.events.retain(|ev| ev.kind == EventKind::Alert);
-        }
-        (r.events, r.n_windows)
-    };
+    let scan_one =
+        |batch: &mut Batch, (e, o, ego, other): &(usize, usize, ActorTrack, ActorTrack)| {
+            let (road, traffic) = roads[*e].as_ref().expect("a road frame per ego");
+            let raw = raw_of(*e).zip(raw_of(*o));
+            let touches =
+                collision::contacts(ego, other, raw, settings.contact_step_s, &settings.contact);
+            let mut r = scan_pair(
+                road, traffic, ego, other, &touches, scorer, settings, fault, batch,
+            );
+            // Touches are per unordered pair: in each-vehicle mode the lower id reports them.
+            if each && ego.actor_id > other.actor_id {
+                r.events.retain(|ev| ev.kind == EventKind::Alert);
+            }
+            (r.events, r.n_windows)
+        };
     let results: Vec<(Vec<Event>, usize)> = if settings.parallel_pairs {
         pairs
             .par_iter()

@@ -1,7 +1,7 @@
 //! Scanning one ego–other pair: windows on the R grid where the proximity precondition holds,
 //! scored in batches into alert runs; first contact; fault for every event.
 
-use super::contact::ContactFigures;
+use super::contact::{ContactFigures, Touch};
 use super::cursor::{Cursor, Slicer};
 use super::events::{preceding_alert, AlertGrouper, AlertRun, Event, EventKind};
 use super::{ScanSettings, Source, WindowScorer};
@@ -95,8 +95,14 @@ pub fn scan_pair(
 ) -> PairScan {
     let contact = touches
         .last()
-        .filter(|(_, f)| !f.is_contact)
+        .filter(|(_, f)| f.is_collision())
         .map(|&(tc, _)| tc);
+    // No window ends inside a track artefact's overlap: the pair's boxes are not to be trusted.
+    let in_artefact = |t: f64| {
+        touches.iter().any(|(tc, f)| {
+            matches!(f.touch(), Touch::Artefact(_)) && t >= *tc && t <= tc + f.overlap_s
+        })
+    };
     let timing = scorer.timing();
     let threshold = super::scorer::alert_level(scorer, settings.threshold);
     let mut grouper = AlertGrouper::new(threshold, settings.merge_gap_s);
@@ -130,7 +136,7 @@ pub fn scan_pair(
                 }
                 _ => false,
             };
-            if !close {
+            if !close || in_artefact(t_end) {
                 continue;
             }
             let start = batch.rows.len();
@@ -198,13 +204,19 @@ pub fn scan_pair(
             }
         })
         .collect();
-    for (tc, figs) in touches.iter().filter(|(_, f)| f.is_contact) {
+    for (tc, figs) in touches.iter() {
+        let kind = match figs.touch() {
+            Touch::Collision => continue,
+            Touch::Contact => EventKind::Contact,
+            Touch::Artefact(_) => EventKind::Artefact,
+            Touch::EndsClose => EventKind::EndsClose,
+        };
         let mut v = attribute(road, ego, other, *tc, fault);
         v.evidence = with_contact(&v.evidence, figs);
         events.push(Event {
             ego_id: ego.actor_id,
             other_id: other.actor_id,
-            kind: EventKind::Contact,
+            kind,
             start_t: *tc,
             end_t: tc + figs.overlap_s,
             peak_score: None,

@@ -69,7 +69,7 @@ fn approach(ev: &Event, lead_s: f64, ego: &ActorTrack, other: &ActorTrack) -> Op
     let lo = ego.time_range().0.max(other.time_range().0);
     let hi = ego.time_range().1.min(other.time_range().1);
     let (a, b) = match ev.kind {
-        EventKind::Collision | EventKind::Contact => {
+        EventKind::Collision | EventKind::Contact | EventKind::Artefact | EventKind::EndsClose => {
             (ev.start_t - COLLISION_LOOKBACK_S, ev.start_t)
         }
         EventKind::Alert => {

@@ -564,3 +564,105 @@ fn lane_width_auto_is_estimated_from_traffic_or_falls_back() {
         )
     );
 }
+
+/// Two cars side by side at 10 m/s; the other's lateral offset from the ego is `y(t)`.
+fn side_by_side(y: impl Fn(f64) -> f64, duration: f64) -> crate::frame::TrajectoryFrame {
+    let mut b = crate::frame::FrameBuilder::new();
+    let n = (duration / 0.05).round() as usize;
+    for k in 0..=n {
+        let t = k as f64 * 0.05;
+        let vy = (y(t + 0.025) - y(t - 0.025)) / 0.05;
+        for (id, y, vy) in [(0u64, 0.0, 0.0), (1, y(t), vy)] {
+            let mut s = Script::new(id, 0.0, y, 10.0).sample(t);
+            (s.y, s.vy) = (y, vy);
+            b.push_sample(s);
+        }
+    }
+    b.finish().unwrap().0
+}
+
+fn of_kind(r: &LogScan, k: EventKind) -> Vec<&Event> {
+    r.events.iter().filter(|e| e.kind == k).collect()
+}
+
+fn artefact_reason(e: &Event) -> String {
+    let ev: serde_json::Value = serde_json::from_str(&e.fault.evidence).unwrap();
+    ev["contact"]["artefact"].as_str().unwrap_or("").to_string()
+}
+
+#[test]
+fn boxes_that_overlap_from_the_first_sample_are_a_track_artefact() {
+    // 0.3 m of overlap from t = 0 to the end, both driving on: no crash led up to it.
+    let f = side_by_side(|_| 1.5, 6.0);
+    for st in [
+        ScanSettings::default(),
+        ScanSettings {
+            conditioning: crate::condition::ConditionConfig {
+                smooth: false,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+    ] {
+        let r = scan(&f, &TtcRule::default(), &st);
+        assert_eq!(r.n_collisions(), 0, "{:#?}", r.events);
+        let a = of_kind(&r, EventKind::Artefact);
+        assert_eq!(a.len(), 1, "{:#?}", r.events);
+        assert_eq!(artefact_reason(a[0]), "overlap_at_first_sample");
+        // No window ends inside the artefact's overlap, so nothing is alerted on it.
+        assert_eq!(r.n_alerts(), 0, "{:#?}", r.events);
+    }
+}
+
+#[test]
+fn a_long_overlap_with_no_change_in_motion_is_a_track_artefact() {
+    // The other's box slides 0.35 m into the ego's at t ≈ 2 s and stays there for 4 s while
+    // both keep 10 m/s and their headings: boxes that overlap, vehicles that never crash.
+    let y = |t: f64| 1.85 - 0.35 * ((t - 2.0) / 0.4).clamp(0.0, 1.0);
+    let raw = ScanSettings {
+        conditioning: crate::condition::ConditionConfig {
+            smooth: false,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = scan(&side_by_side(y, 6.0), &TtcRule::default(), &raw);
+    assert_eq!(r.n_collisions(), 0, "{:#?}", r.events);
+    let a = of_kind(&r, EventKind::Artefact);
+    assert_eq!(a.len(), 1, "{:#?}", r.events);
+    assert_eq!(artefact_reason(a[0]), "overlap_without_motion_change");
+    assert!(a[0].end_t - a[0].start_t > 3.0, "{:?}", a[0]);
+    // The same overlap that ends the log is a collision: there is no "after" to show it calm.
+    let r = scan(&side_by_side(y, 2.3), &TtcRule::default(), &raw);
+    assert_eq!(r.n_collisions(), 1, "{:#?}", r.events);
+}
+
+#[test]
+fn a_log_that_ends_with_the_boxes_close_is_no_collision() {
+    // Closing at 10 m/s, the log ends with 0.1 m left between the boxes: `ends_close`.
+    let f = frame(
+        &[
+            Script::new(0, 0.0, 0.0, 20.0),
+            Script::new(1, 10.0, 0.0, 10.0),
+        ],
+        0.01,
+        0.54,
+    );
+    let raw = ScanSettings {
+        conditioning: crate::condition::ConditionConfig {
+            smooth: false,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = scan(&f, &TtcRule::default(), &raw);
+    assert_eq!(r.n_collisions(), 0, "{:#?}", r.events);
+    let e = of_kind(&r, EventKind::EndsClose);
+    assert_eq!(e.len(), 1, "{:#?}", r.events);
+    let ev: serde_json::Value = serde_json::from_str(&e[0].fault.evidence).unwrap();
+    assert!(
+        (ev["contact"]["gap_at_end_m"].as_f64().unwrap() - 0.1).abs() < 1e-3,
+        "{ev}"
+    );
+    assert_eq!(EventKind::EndsClose.as_str(), "ends_close");
+}

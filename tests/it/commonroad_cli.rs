@@ -19,7 +19,7 @@ fn s(p: &std::path::Path) -> &str {
 }
 
 #[test]
-fn inspect_describes_the_us101_scene_and_rejects_a_2018_file() {
+fn inspect_describes_the_us101_scene_reads_a_2018_file_and_rejects_a_2017_one() {
     let w = Workdir::new();
     let us101 = data("USA_US101-5_1_T-1.xml");
     let o = w.run(&["inspect", "--json", s(&us101)]);
@@ -43,11 +43,21 @@ fn inspect_describes_the_us101_scene_and_rejects_a_2018_file() {
     assert_eq!(a477["samples"], 101);
     assert!((a477["rate_hz"].as_f64().unwrap() - 10.0).abs() < 1e-6);
 
-    let o = w.run(&["inspect", s(&data("DEU_Gar-1_1_T-1.xml"))]);
+    // The 2018b format (`<obstacle>` with a `<role>`): its four dynamic obstacles.
+    let o = w.run(&["inspect", "--json", s(&data("DEU_Gar-1_1_T-1.xml"))]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v[0]["actors"].as_array().unwrap().len(), 4, "{v}");
+    // The 2017 format is refused, naming the file.
+    let old = std::fs::read_to_string(data("DEU_Gar-1_1_T-1.xml"))
+        .unwrap()
+        .replace("commonRoadVersion=\"2018b\"", "commonRoadVersion=\"2017a\"");
+    w.write("DEU_Gar-2017a.xml", old.as_bytes());
+    let o = w.run(&["inspect", s(&w.path("DEU_Gar-2017a.xml"))]);
     assert_eq!(o.status.code(), Some(4));
     let text = stdout(&o) + &stderr(&o);
     assert!(
-        text.contains("DEU_Gar-1_1_T-1.xml") && text.contains("2018b is not supported"),
+        text.contains("DEU_Gar-2017a.xml") && text.contains("2017a is not supported"),
         "{text}"
     );
 }
@@ -79,7 +89,7 @@ fn scanning_the_folder_finds_no_collision_in_recorded_traffic_and_lists_the_bad_
     let row = |name: &str| logs.iter().find(|r| r["log"].ends_with(name)).unwrap();
     assert_eq!(row("truncated.xml")["status"], "error");
     assert!(row("truncated.xml")["error"].contains("not well-formed XML"));
-    assert!(row("DEU_Gar-1_1_T-1.xml")["error"].contains("2018b"));
+    assert_eq!(row("DEU_Gar-1_1_T-1.xml")["status"], "ok");
     let us = row("USA_US101-5_1_T-1.xml");
     assert_eq!(
         (us["status"].as_str(), us["format"].as_str()),

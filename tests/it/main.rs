@@ -23,6 +23,7 @@ mod model_cli;
 mod model_recipe;
 mod query_cli;
 mod ray_deploy;
+mod recorded_traffic;
 mod report_cli;
 mod report_html;
 mod road_frame;

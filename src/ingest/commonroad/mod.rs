@@ -1,5 +1,5 @@
-//! CommonRoad scenarios (XML, `commonRoadVersion` 2020a and later): dynamic obstacles with
-//! rectangle shapes read into the canonical frame.
+//! CommonRoad scenarios (XML, `commonRoadVersion` 2018a, 2018b, 2020a and later): dynamic
+//! obstacles with rectangle shapes read into the canonical frame.
 //!
 //! Conventions (see `shared/formats.md` § 4):
 //! - one actor per `<dynamicObstacle>`, its `id` as the actor id and its `<type>` as the class
@@ -20,8 +20,9 @@
 //!   a dynamic obstacle as the ego; without it `scan` makes every vehicle the ego in turn, as for
 //!   highD.
 //!
-//! Files of the 2018 formats (`commonRoadVersion` 2017a, 2018a, 2018b: obstacles are
-//! `<obstacle>` elements with a `<role>`) are rejected with a clear error.
+//! In the 2018 formats (`commonRoadVersion` 2018a, 2018b) obstacles are `<obstacle>` elements
+//! with a `<role>` (`dynamic` or `static`); their shapes and states are written as in 2020a and
+//! are read the same way. Files of older formats (2017a) are rejected with a clear error.
 
 mod xml;
 
@@ -35,7 +36,7 @@ use std::path::Path;
 use xml::{child, f64_child, value_of, Problem};
 
 /// The oldest `commonRoadVersion` this reader understands.
-pub const OLDEST_VERSION: &str = "2020a";
+pub const OLDEST_VERSION: &str = "2018a";
 
 /// Reads a CommonRoad scenario.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Log, IngestError> {
@@ -64,15 +65,33 @@ pub fn parse(text: &str, opts: &ReadOptions) -> Result<(FrameBuilder, Vec<String
             root.tag_name().name()
         ));
     }
-    check_version(root)?;
+    let legacy = check_version(root)?;
     let dt = time_step_size(root)?;
     let mut b = FrameBuilder::new();
     let mut warnings = Vec::new();
     let mut found_ego = false;
     let mut n_static = 0usize;
     for node in root.children().filter(Node::is_element) {
-        match node.tag_name().name() {
-            "dynamicObstacle" => {
+        let tag = node.tag_name().name();
+        let kind = match (tag, legacy) {
+            ("dynamicObstacle", false) => "dynamic",
+            ("staticObstacle", false) => "static",
+            ("obstacle", true) => match child(node, "role").and_then(|r| r.text()).map(str::trim) {
+                Some("dynamic") => "dynamic",
+                Some("static") => "static",
+                other => {
+                    let id = node.attribute("id").unwrap_or("?");
+                    warnings.push(format!(
+                        "obstacle {id} skipped: its <role> is `{}`, not dynamic or static",
+                        other.unwrap_or("")
+                    ));
+                    continue;
+                }
+            },
+            _ => "",
+        };
+        match kind {
+            "dynamic" => {
                 let id = obstacle_id(node)?;
                 let is_ego = opts.ego_id == Some(id);
                 let role = if is_ego { Role::Ego } else { Role::Other };
@@ -87,7 +106,7 @@ pub fn parse(text: &str, opts: &ReadOptions) -> Result<(FrameBuilder, Vec<String
                     Err(Problem::Bad(why)) => return Err(format!("dynamic obstacle {id}: {why}")),
                 }
             }
-            "staticObstacle" => n_static += 1,
+            "static" => n_static += 1,
             _ => {}
         }
     }
@@ -110,14 +129,16 @@ pub fn parse(text: &str, opts: &ReadOptions) -> Result<(FrameBuilder, Vec<String
     Ok((b, warnings))
 }
 
-/// Rejects the 2017/2018 formats and versions that are not `YYYYx`.
-fn check_version(root: Node) -> Result<(), String> {
+/// Whether the file is of a 2018 format (`<obstacle>` elements with a `<role>`); rejects the
+/// 2017 format and versions that are not `YYYYx`.
+fn check_version(root: Node) -> Result<bool, String> {
     let v = root
         .attribute("commonRoadVersion")
         .ok_or("the <commonRoad> element has no commonRoadVersion attribute")?;
     let year: Option<u32> = v.get(..4).and_then(|y| y.parse().ok());
     match year {
-        Some(y) if y >= 2020 => Ok(()),
+        Some(y) if y >= 2020 => Ok(false),
+        Some(2018) => Ok(true),
         Some(_) => Err(format!(
             "commonRoadVersion {v} is not supported (only {OLDEST_VERSION} and later; \
              convert older scenarios with commonroad-io)"

@@ -169,7 +169,7 @@ fn bad_files_are_errors_that_say_what_is_wrong() {
             good.replacen("<exact>3</exact></time>", "<exact>1</exact></time>", 1),
             "not after the previous",
         ),
-        (good.replace("2020a", "2018b"), "2018b is not supported"),
+        (good.replace("2020a", "2017a"), "2017a is not supported"),
         (
             good.replace("<commonRoad ", "<scenario ")
                 .replace("</commonRoad>", "</scenario>"),
