@@ -9,6 +9,9 @@
 # hold-outs, stop 28; adopted in stop 29) and its extrapolation of accelerations (chosen on
 # validation in stop 29, rule log 18:25-18:28). The union's model threshold moved from 0.4 to
 # 0.45 in stop 30 (chosen on every spent SUMO set pooled as validation, rule log 21:06-21:07).
+# For recorded traffic (issue 32) the union's TTC horizon became 2.0 s and the model's threshold
+# 0.55, chosen on the recorded corpus's validation part and the spent SUMO sets
+# (docs/results/real-traffic/choice.md).
 # Usage: scripts/rebuild_model.sh [DATA_DIR]   (default data/gen-default; gitignored)
 set -eu
 cd "$(dirname "$0")/.."
@@ -19,4 +22,4 @@ rm -rf "$data"
 "$bin" generate --seed 0 --scenarios 60 --out "$data"
 "$bin" train --data "$data" --out models/default.mlcp --seed 0 --max-depth 16 --min-samples-leaf 10 \
     --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.05 --threshold 0.3 \
-    --or-ttc 2.5 --or-ttc-threshold 0.45 --or-ttc-lateral 1.5 --or-ttc-accel
+    --or-ttc 2.0 --or-ttc-threshold 0.55 --or-ttc-lateral 1.5 --or-ttc-accel

@@ -12,11 +12,13 @@
 //! # Track artefacts
 //! Some overlaps are in the data but are no crash; each is reported as an `artefact` event with
 //! its reason ([`Artefact`]) and figures, never as a collision:
-//! - the boxes overlap at the first moment both tracks exist (a tracker's boxes that start
-//!   overlapping: nothing led up to a contact);
+//! - the boxes touch within `raw_margin_s` of the first moment both tracks exist (a tracker's
+//!   boxes that start overlapping: no approach to a contact was ever seen);
 //! - the boxes overlap for at least `artefact_overlap_s` with no change in either vehicle's
-//!   motion (the contact thresholds on speed and yaw rate): vehicles that crash change their
-//!   motion, boxes that only overlap drive on;
+//!   motion (the contact thresholds on speed and yaw rate) and met closing slower than
+//!   `max_speed_change_mps`: vehicles that crash change their motion, boxes that only overlap
+//!   drive on (boxes that meet fast and run on through each other, as in a simulator without
+//!   impacts, stay a collision);
 //! - the conditioned (smoothed) boxes overlap but the recorded ones never do within
 //!   `raw_margin_s` of the overlap: the smoother made the touch, the data has none.
 //!
@@ -50,7 +52,7 @@ pub struct ContactConfig {
     /// An overlap this long (s) with no change in either vehicle's motion is a track artefact.
     pub artefact_overlap_s: f64,
     /// A smoothed overlap is a collision only when the recorded boxes overlap within this time
-    /// (s) of it.
+    /// (s) of it; a touch this soon after both tracks begin is a track artefact.
     pub raw_margin_s: f64,
 }
 
@@ -207,9 +209,16 @@ pub fn assess(
             tc + overlap + cfg.raw_margin_s,
         )
     });
-    let artefact = if tc <= start {
+    // A touch within `raw_margin_s` of the first moment both tracks exist: no approach was
+    // ever seen.
+    let artefact = if tc - start <= cfg.raw_margin_s {
         Some(Artefact::OverlapAtFirstSample)
-    } else if !ends && overlap >= cfg.artefact_overlap_s && calm(ca) && calm(cb) {
+    } else if !ends
+        && overlap >= cfg.artefact_overlap_s
+        && calm(ca)
+        && calm(cb)
+        && closing_speed(a, b, tc) < cfg.max_speed_change_mps
+    {
         Some(Artefact::OverlapWithoutMotionChange)
     } else if !is_contact && raw_depth_m.is_some_and(|d| d <= 0.0) {
         Some(Artefact::SmoothingOnly)
@@ -229,6 +238,19 @@ pub fn assess(
         artefact,
         raw_depth_m,
     }
+}
+
+/// How fast (m/s) the two centres approach each other at `t` (0 when they do not).
+fn closing_speed(a: &ActorTrack, b: &ActorTrack, t: f64) -> f64 {
+    let (Some(sa), Some(sb)) = (a.at(t), b.at(t)) else {
+        return 0.0;
+    };
+    let (dx, dy) = (sb.x - sa.x, sb.y - sa.y);
+    let d = dx.hypot(dy);
+    if d <= 1e-9 {
+        return 0.0;
+    }
+    (-(dx * (sb.vx - sa.vx) + dy * (sb.vy - sa.vy)) / d).max(0.0)
 }
 
 /// The deepest overlap (m; negative: the smallest gap) of the recorded boxes of `a` and `b`

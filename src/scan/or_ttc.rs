@@ -3,9 +3,12 @@
 //! TTC rule alert different collisions (README, "The bundled model's alert policy"), so the
 //! bundled model's card makes their union its default ([`Policy`]).
 //!
-//! Each window's row is the model's features followed by one column, the time to collision at
-//! the window's end. The score is the model's, raised to 1 where the TTC rule fires, so a TTC
-//! alert passes any threshold below 1 and the model's threshold still governs the rest.
+//! Each window's row is the model's features followed by two columns: the time to collision at
+//! the window's end, and whether the two vehicles head the same way then (within
+//! [`super::scorer::SAME_DIRECTION_DEG`]). The score is the model's, set to 0 where they do not
+//! (the model was trained on same-direction traffic only: oncoming and crossing traffic is the
+//! TTC rule's alone), and raised to 1 where the TTC rule fires, so a TTC alert passes any
+//! threshold below 1 and the model's threshold still governs the rest.
 
 use super::scorer::{Source, TtcRule, WindowScorer, WindowTiming};
 use super::MlcpScorer;
@@ -161,6 +164,14 @@ pub fn horizon(flag: &str, s: f64) -> Result<f64, String> {
     }
 }
 
+/// Whether the two tracks head the same way at `t` ([`super::scorer::same_direction`]).
+fn same_direction_at(ego: &ActorTrack, other: &ActorTrack, t: f64) -> bool {
+    match (ego.at(t), other.at(t)) {
+        (Some(e), Some(o)) => super::scorer::same_direction(&e, &o),
+        _ => false,
+    }
+}
+
 thread_local! {
     /// The model's columns of a batch, copied out of the wider rows (reused across batches).
     static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
@@ -227,7 +238,7 @@ impl WindowScorer for OrTtc {
         }
     }
     fn n_features(&self) -> usize {
-        self.inner.n_features() + 1
+        self.inner.n_features() + 2
     }
     fn uses_traffic(&self) -> bool {
         self.inner.uses_traffic()
@@ -241,9 +252,12 @@ impl WindowScorer for OrTtc {
         t_end: f64,
         out: &mut [f64],
     ) -> bool {
-        let (model, ttc) = out.split_at_mut(self.inner.n_features());
+        let (model, rest) = out.split_at_mut(self.inner.n_features());
+        rest[1] = f64::from(u8::from(same_direction_at(ego, other, t_end)));
         self.inner.features(road, traffic, ego, other, t_end, model)
-            && self.ttc.features(road, traffic, ego, other, t_end, ttc)
+            && self
+                .ttc
+                .features(road, traffic, ego, other, t_end, &mut rest[..1])
     }
     fn grid_features(
         &self,
@@ -255,14 +269,17 @@ impl WindowScorer for OrTtc {
         k: i64,
         out: &mut [f64],
     ) -> bool {
-        let (model, ttc) = out.split_at_mut(self.inner.n_features());
+        let (model, rest) = out.split_at_mut(self.inner.n_features());
         let t_end = k as f64 * self.inner.timing().step_s;
+        rest[1] = f64::from(u8::from(same_direction_at(ego, other, t_end)));
         self.inner
             .grid_features(steps, road, traffic, ego, other, k, model)
-            && self.ttc.features(road, traffic, ego, other, t_end, ttc)
+            && self
+                .ttc
+                .features(road, traffic, ego, other, t_end, &mut rest[..1])
     }
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>) {
-        let mut sources = Vec::with_capacity(rows.len() / (self.n_features()).max(1));
+        let mut sources = Vec::with_capacity(rows.len() / self.n_features());
         self.score_batch_sources(rows, f64::INFINITY, out, &mut sources);
     }
     /// The model's scores, raised to 1 where the TTC rule fires; each window's source says
@@ -278,13 +295,17 @@ impl WindowScorer for OrTtc {
         SCRATCH.with(|scratch| {
             let mut model = scratch.borrow_mut();
             model.clear();
-            for row in rows.chunks_exact(nf + 1) {
+            for row in rows.chunks_exact(nf + 2) {
                 model.extend_from_slice(&row[..nf]);
             }
             self.inner.score_batch(&model, out);
         });
         sources.clear();
-        for (score, row) in out.iter_mut().zip(rows.chunks_exact(nf + 1)) {
+        for (score, row) in out.iter_mut().zip(rows.chunks_exact(nf + 2)) {
+            // Outside same-direction traffic the model has no say (see the module docs).
+            if row[nf + 1] == 0.0 {
+                *score = 0.0;
+            }
             let mut src = Source::NONE;
             if *score >= level {
                 src = src.or(Source::MODEL);
@@ -308,7 +329,7 @@ impl WindowScorer for OrTtc {
 mod tests {
     use super::*;
     use crate::fault::FaultConfig;
-    use crate::scan::scripted::cut_in_and_ordinary;
+    use crate::scan::scripted::{cut_in_and_ordinary, Script};
     use crate::scan::{scan_frame, EventKind, ScanSettings};
 
     /// Scores `score` everywhere from `nf` feature columns, each the window's end time, and
@@ -396,7 +417,7 @@ mod tests {
             .unwrap();
         assert_eq!(u, union(2.5, 0.4, None));
         assert_eq!(s.threshold(), 0.4);
-        assert_eq!(s.n_features(), nf + 1);
+        assert_eq!(s.n_features(), nf + 2);
         assert_eq!(s.name(), "mlcp:t@0.4|ttc<2.5s");
         let (s, u) = Policy::ModelOnly
             .scorer(model(Some(a.clone())), None, None)
@@ -411,7 +432,7 @@ mod tests {
             .scorer(model(Some(a.clone())), None, None)
             .unwrap();
         assert_eq!(u, union(1.5, 0.3, None));
-        assert_eq!((s.threshold(), s.n_features()), (0.3, nf + 1));
+        assert_eq!((s.threshold(), s.n_features()), (0.3, nf + 2));
         // A --threshold override is the union's model threshold, and its name says so.
         let (s, u) = Policy::Stored
             .scorer(model(Some(a.clone())), None, Some(0.2))
@@ -482,7 +503,7 @@ mod tests {
         let (cut, safe) = cut_in_and_ordinary();
         let or = OrTtc::new(Box::new(Fixed(0.0, 2)), 2.5);
         assert_eq!(or.name(), "never|ttc<2.5s");
-        assert_eq!(or.n_features(), 3);
+        assert_eq!(or.n_features(), 4);
         assert_eq!(or.timing().lead_s, 2.5);
         let ttc = TtcRule::default();
         let got = alerts(&cut, &or);
@@ -496,8 +517,41 @@ mod tests {
     fn a_ttc_alert_raises_the_score_to_one_and_keeps_the_model_score_elsewhere() {
         let or = OrTtc::new(Box::new(Fixed(0.4, 1)), 2.5);
         let mut out = Vec::new();
-        // Rows: (model feature, TTC): 1 s and beyond the horizon.
-        or.score_batch(&[0.0, 1.0, 0.0, f64::INFINITY], &mut out);
-        assert_eq!(out, vec![1.0, 0.4]);
+        // Rows: (model feature, TTC, same direction): TTC 1 s; beyond the horizon; beyond the
+        // horizon with the other heading another way (the model has no say there); TTC 1 s
+        // with the other heading another way (the rule still fires).
+        let inf = f64::INFINITY;
+        or.score_batch(
+            &[0.0, 1.0, 1.0, 0.0, inf, 1.0, 0.0, inf, 0.0, 0.0, 1.0, 0.0],
+            &mut out,
+        );
+        assert_eq!(out, vec![1.0, 0.4, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn the_union_s_model_scores_same_direction_traffic_only() {
+        // An oncoming car in the next lane: the model (always 0.9) may not alert on it, the
+        // TTC rule (which sees it pass) does not either; a car ahead in the same lane heading
+        // the same way is the model's.
+        let oncoming = crate::scan::scripted::frame(
+            &[
+                Script::new(0, 0.0, 0.0, 10.0),
+                // Driving at −10 m/s: heading the other way.
+                Script::new(1, 80.0, 3.5, -10.0),
+            ],
+            0.1,
+            8.0,
+        );
+        let or = OrTtc::new(Box::new(Fixed(0.9, 1)), 2.5);
+        assert!(alerts(&oncoming, &or).is_empty(), "{:?}", alerts(&oncoming, &or));
+        let ahead = crate::scan::scripted::frame(
+            &[
+                Script::new(0, 0.0, 0.0, 10.0),
+                Script::new(1, 20.0, 0.0, 10.0),
+            ],
+            0.1,
+            8.0,
+        );
+        assert!(!alerts(&ahead, &or).is_empty());
     }
 }

@@ -100,7 +100,11 @@ pub fn scan_pair(
     // No window ends inside a track artefact's overlap: the pair's boxes are not to be trusted.
     let in_artefact = |t: f64| {
         touches.iter().any(|(tc, f)| {
-            matches!(f.touch(), Touch::Artefact(_)) && t >= *tc && t <= tc + f.overlap_s
+            // The overlap is sampled every 0.01 s: its last step is within one contact step of
+            // its true end.
+            matches!(f.touch(), Touch::Artefact(_))
+                && t >= *tc
+                && t <= tc + f.overlap_s + settings.contact_step_s
         })
     };
     let timing = scorer.timing();

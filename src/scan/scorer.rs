@@ -136,7 +136,9 @@ pub fn alert_level<S: WindowScorer + ?Sized>(scorer: &S, threshold: Option<f64>)
 /// velocities (boxes keep their headings), their boxes would overlap within `ttc_s` seconds.
 /// The single feature is that time (`f64::INFINITY` beyond the horizon); the score is 1 when it
 /// is below `ttc_s`, else 0. With `lateral_s`, the other's motion across the ego's heading,
-/// relative to the ego, is extrapolated for at most that long (`--ttc-lateral`).
+/// relative to the ego, is extrapolated for at most that long (`--ttc-lateral`) when the other
+/// heads the ego's way (within [`SAME_DIRECTION_DEG`]: a lane change ends in a lane); oncoming
+/// and crossing traffic keeps its own velocity.
 #[derive(Clone, Copy, Debug)]
 pub struct TtcRule {
     /// Alert horizon (s); 2.5 s by default.
@@ -145,10 +147,13 @@ pub struct TtcRule {
     pub step_s: f64,
     /// Scan step (s), matched to the MLCP's R for a fair comparison.
     pub scan_step_s: f64,
-    /// How long the relative lateral motion is extrapolated (s); `None`: the whole horizon.
+    /// How long the relative lateral motion of same-direction traffic is extrapolated (s);
+    /// `None`: the whole horizon.
     pub lateral_s: Option<f64>,
-    /// Extrapolate each vehicle with its acceleration along its velocity, not at constant
-    /// velocity (`--ttc-accel`): a braking vehicle slows down to a stop and stays there.
+    /// Extrapolate each vehicle's braking (its deceleration along its velocity), not constant
+    /// velocity (`--ttc-accel`): a braking vehicle slows down to a stop and stays there. A
+    /// vehicle that speeds up is taken at constant velocity: a recorded track's positive
+    /// accelerations are mostly its noise, and they only make contacts that do not come.
     pub accel: bool,
 }
 
@@ -162,6 +167,17 @@ impl Default for TtcRule {
             accel: false,
         }
     }
+}
+
+/// Vehicles whose headings differ by at most this (degrees) travel the same way: the TTC
+/// rule's lateral cap applies to them, and the union's model scores only them
+/// ([`super::or_ttc`]).
+pub const SAME_DIRECTION_DEG: f64 = 45.0;
+
+/// Whether `other` heads the same way as `ego` ([`SAME_DIRECTION_DEG`]).
+#[inline]
+pub fn same_direction(ego: &Sample, other: &Sample) -> bool {
+    crate::frame::wrap_angle(other.yaw - ego.yaw).abs() <= SAME_DIRECTION_DEG.to_radians()
 }
 
 /// How far a vehicle at speed `v` (m/s) with acceleration `a` (m/s²) along its path travels in
@@ -179,8 +195,8 @@ fn travelled(v: f64, a: f64, dt: f64) -> f64 {
 /// How one vehicle's position is extrapolated, worked out once per state: its displacement
 /// after `dt` is `dir · travelled(speed, accel, dt)`. At constant velocity `dir` is the velocity
 /// itself with unit speed and no acceleration, so the displacement is exactly `v · dt`; with
-/// accelerations it is the unit velocity, the speed and the acceleration along the velocity (0
-/// when the vehicle stands or the acceleration is unknown).
+/// accelerations it is the unit velocity, the speed and the braking along the velocity (0 when
+/// the vehicle stands, speeds up or the acceleration is unknown).
 #[derive(Clone, Copy, Debug)]
 struct Extrapolation {
     dir: (f64, f64),
@@ -211,7 +227,7 @@ impl Extrapolation {
         Extrapolation {
             dir: (s.vx / v, s.vy / v),
             speed: v,
-            accel: if a.is_finite() { a } else { 0.0 },
+            accel: if a.is_finite() { a.min(0.0) } else { 0.0 },
         }
     }
 
@@ -283,7 +299,7 @@ impl TtcRule {
         // The across-heading unit vector and the other's relative speed along it, when the
         // lateral motion stops before the horizon.
         let (nx, ny, vl, cap) = match self.lateral_s {
-            Some(l) if l < horizon => {
+            Some(l) if l < horizon && same_direction(ego, other) => {
                 let (sin, cos) = ego.yaw.sin_cos();
                 let (nx, ny) = (-sin, cos);
                 let vl = (other.vx - ego.vx) * nx + (other.vy - ego.vy) * ny;
