@@ -543,7 +543,11 @@ mod tests {
             8.0,
         );
         let or = OrTtc::new(Box::new(Fixed(0.9, 1)), 2.5);
-        assert!(alerts(&oncoming, &or).is_empty(), "{:?}", alerts(&oncoming, &or));
+        assert!(
+            alerts(&oncoming, &or).is_empty(),
+            "{:?}",
+            alerts(&oncoming, &or)
+        );
         let ahead = crate::scan::scripted::frame(
             &[
                 Script::new(0, 0.0, 0.0, 10.0),
