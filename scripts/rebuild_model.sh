@@ -22,4 +22,4 @@ rm -rf "$data"
 "$bin" generate --seed 0 --scenarios 60 --out "$data"
 "$bin" train --data "$data" --out models/default.mlcp --seed 0 --max-depth 16 --min-samples-leaf 10 \
     --sliding-negatives 5 --threshold-folds 5 --alert-fpr 0.05 --threshold 0.3 \
-    --or-ttc 2.0 --or-ttc-threshold 0.55 --or-ttc-lateral 1.5 --or-ttc-accel
+    --or-ttc 2 --or-ttc-threshold 0.55 --or-ttc-lateral 1.5 --or-ttc-accel

@@ -592,7 +592,10 @@ pub fn plot_sweep(r: &RealTraffic, stem: &Path) -> anyhow::Result<()> {
                 chart
                     .draw_series(std::iter::once(Text::new(
                         format!("{:.2}", p.threshold),
-                        (p.false_per_vehicle_hour, p.sumo_recall_1s - 0.04),
+                        (
+                            p.false_per_vehicle_hour + xmax * 0.01,
+                            p.sumo_recall_1s + 0.01,
+                        ),
                         ("sans-serif", 14),
                     )))
                     .map_err(e)?;

@@ -93,7 +93,12 @@ pub fn contacts(
     let mut from = f64::NEG_INFINITY;
     while out.len() < MAX_CONTACTS {
         let Some(tc) = first_contact_from(a, b, step_s, from) else {
-            out.extend(super::contact::at_log_end(a, b, cfg));
+            out.extend(super::contact::at_log_end(a, b, cfg).map(|(t, mut f)| {
+                f.raw_depth_m = raw.map(|(ra, rb)| {
+                    super::contact::recorded_depth(ra, rb, t - cfg.raw_margin_s, t)
+                });
+                (t, f)
+            }));
             break;
         };
         let figs = super::contact::assess(a, b, tc, raw, cfg);

@@ -20,12 +20,16 @@
 //!   drive on (boxes that meet fast and run on through each other, as in a simulator without
 //!   impacts, stay a collision);
 //! - the conditioned (smoothed) boxes overlap but the recorded ones never do within
-//!   `raw_margin_s` of the overlap: the smoother made the touch, the data has none.
+//!   `raw_margin_s` of the overlap: the smoother made the touch, the data has none (not for a
+//!   touch that ends the log: a recording cut at the impact may stop a few centimetres short
+//!   of it in noisy data).
 //!
 //! # The end of a log
 //! A log that ends with the two boxes apart by no more than `end_gap_m` and closing fast enough
 //! to touch within `end_horizon_s` is an `ends_close` event with `gap_at_end_m`: the recording
-//! stops before it shows a contact, so no collision is reported.
+//! stops before it shows a contact, so no collision is reported; unless the recorded boxes
+//! touch in its last `raw_margin_s` (a crash recording cut at the impact, the smoother's boxes a
+//! few millimetres short of it), which is a collision flagged `ends_at_contact`.
 
 use super::cursor::Cursor;
 use crate::frame::ActorTrack;
@@ -161,7 +165,7 @@ impl ContactFigures {
     pub fn touch(&self) -> Touch {
         if let Some(a) = self.artefact {
             Touch::Artefact(a)
-        } else if self.gap_at_end_m.is_some() {
+        } else if self.gap_at_end_m.is_some() && !self.raw_depth_m.is_some_and(|d| d > 0.0) {
             Touch::EndsClose
         } else if self.is_contact {
             Touch::Contact
@@ -220,7 +224,7 @@ pub fn assess(
         && closing_speed(a, b, tc) < cfg.max_speed_change_mps
     {
         Some(Artefact::OverlapWithoutMotionChange)
-    } else if !is_contact && raw_depth_m.is_some_and(|d| d <= 0.0) {
+    } else if !is_contact && !ends && raw_depth_m.is_some_and(|d| d <= 0.0) {
         Some(Artefact::SmoothingOnly)
     } else {
         None

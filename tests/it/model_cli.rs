@@ -92,7 +92,7 @@ fn binary_alone_scans_with_the_built_in_model() {
     );
     assert_eq!(
         report["scans"][0]["model_name"],
-        "default or TTC < 2.5 s (lateral 1.5 s, with accelerations)"
+        "default or TTC < 2 s (lateral 1.5 s, with accelerations)"
     );
     assert_eq!(
         report["scans"][0]["model_data_sha256"],
@@ -125,7 +125,7 @@ fn binary_alone_queries_with_the_built_in_model() {
     assert!(report["scorer"]
         .as_str()
         .unwrap()
-        .ends_with("|ttc<2.5s,lat1.5s,accel"));
+        .ends_with("|ttc<2.0s,lat1.5s,accel"));
     // `--no-ttc-accel` sets the card's accelerations aside, as in `scan`.
     let o = lone.run(&[
         "query",
@@ -141,7 +141,7 @@ fn binary_alone_queries_with_the_built_in_model() {
     assert!(report["scorer"]
         .as_str()
         .unwrap()
-        .ends_with("|ttc<2.5s,lat1.5s"));
+        .ends_with("|ttc<2.0s,lat1.5s"));
     let o = lone.run(&[
         "query",
         "logs/cut.csv",

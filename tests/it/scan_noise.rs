@@ -30,6 +30,17 @@ fn of(scan: &LogScan, kind: EventKind) -> Vec<&Event> {
     scan.events.iter().filter(|e| e.kind == kind).collect()
 }
 
+/// The crashes a scan saw: its collisions, and the logs that end with two boxes close and
+/// closing (`ends_close`). The simulator stops at the impact, so tracker noise can leave the
+/// recorded boxes a few centimetres short of the touch at the end: the scan then reports the
+/// close end, never a collision the data does not show.
+fn crashes(scan: &LogScan) -> Vec<&Event> {
+    scan.events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::Collision | EventKind::EndsClose))
+        .collect()
+}
+
 /// How far above the alert threshold a peak must be for the alert's start to be compared.
 const MARGIN: f64 = 0.1;
 
@@ -54,7 +65,7 @@ fn noisy_lossy_logs_give_the_same_collisions_fault_and_alerts() {
             let noisy = degrade(&log.frame, &TrackerNoise::default(), 11 + seed).unwrap();
             let (a, b) = (scan(&log.frame, &s), scan(&noisy, &s));
             let what = format!("{kind:?} seed {seed}");
-            let (ca, cb) = (of(&a, EventKind::Collision), of(&b, EventKind::Collision));
+            let (ca, cb) = (crashes(&a), crashes(&b));
             assert_eq!(ca.len(), cb.len(), "{what}: collisions {ca:#?} vs {cb:#?}");
             for (x, y) in ca.iter().zip(&cb) {
                 assert_eq!((x.ego_id, x.other_id), (y.ego_id, y.other_id), "{what}");
