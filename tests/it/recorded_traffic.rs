@@ -205,7 +205,7 @@ fn scanning_the_recorded_corpus_reports_no_crash_and_labels_the_overlaps() {
         let raw: f64 = c
             .split("\"\"raw_depth_m\"\":")
             .nth(1)
-            .and_then(|r| r.split(|ch| ch == ',' || ch == '}').next())
+            .and_then(|r| r.split([',', '}']).next())
             .and_then(|v| v.parse().ok())
             .unwrap_or_else(|| panic!("no recorded depth: {c}"));
         assert!(raw > 0.0, "a collision the recorded boxes never show: {c}");
