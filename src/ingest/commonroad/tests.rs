@@ -193,13 +193,56 @@ fn detection_finds_the_root_element_after_the_prolog() {
     assert!(!crate::ingest::detect::is_commonroad(b"<commonRoadX/>"));
 }
 
+/// The 2018 format of the same two cars: `<obstacle>` elements with a `<role>`.
+fn two_cars_2018() -> String {
+    two_cars()
+        .replace("commonRoadVersion=\"2020a\"", "commonRoadVersion=\"2018b\"")
+        .replace(
+            "<dynamicObstacle id=\"5\">",
+            "<obstacle id=\"5\"><role>dynamic</role>",
+        )
+        .replace(
+            "<dynamicObstacle id=\"7\">",
+            "<obstacle id=\"7\"><role>dynamic</role>",
+        )
+        .replace("</dynamicObstacle>", "</obstacle>")
+}
+
+#[test]
+fn the_2018_format_reads_like_2020a_and_its_roles_are_checked() {
+    let (new, _) = read_str(&two_cars(), None).unwrap();
+    let (old, warnings) = read_str(&two_cars_2018(), None).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    assert_eq!(new.len(), old.len());
+    assert_eq!(new.actor_ids(), old.actor_ids());
+    let (a, b) = (new.track(5).unwrap(), old.track(5).unwrap());
+    assert_eq!((a.x, a.y, a.yaw, a.vx), (b.x, b.y, b.yaw, b.vx));
+    // A static obstacle is skipped with a note; an unknown role is skipped and named.
+    let text = two_cars_2018().replace(
+        "<obstacle id=\"7\"><role>dynamic</role>",
+        "<obstacle id=\"7\"><role>parked</role>",
+    );
+    let (f, warnings) = read_str(&text, None).unwrap();
+    assert_eq!(f.actor_ids(), vec![5]);
+    assert!(warnings
+        .iter()
+        .any(|w| w.contains("obstacle 7") && w.contains("parked")));
+    // 2020a elements in a 2018 file are not obstacles of that format.
+    let mixed = two_cars().replace("commonRoadVersion=\"2020a\"", "commonRoadVersion=\"2018a\"");
+    assert!(
+        err_of(&mixed).contains("no dynamic obstacle"),
+        "{}",
+        err_of(&mixed)
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     /// A scenario cut anywhere before its end is never a panic and always an error.
     #[test]
     fn truncated_scenarios_are_errors(cut in 0.0f64..1.0) {
-        let text = two_cars();
+        let text = if cut < 0.5 { two_cars() } else { two_cars_2018() };
         let end = text.rfind("</commonRoad>").unwrap();
         let at = (cut * end as f64) as usize;
         let at = (0..=at).rev().find(|&i| text.is_char_boundary(i)).unwrap();
