@@ -73,15 +73,16 @@ pub struct ScanArgs {
     pub ttc_lateral: Option<f64>,
     /// Before each alert run's first window on the R grid (0.2 s), score the windows ending
     /// R/N, 2R/N, … earlier too and start the alert at the earliest that alerts, as a scan
-    /// every R/N would (default 2; 1: off, as before stop 29; at most 10).
+    /// every R/N would (default 2; 1: off, the grid alone; at most 10).
     #[arg(long, value_name = "N")]
     pub start_substeps: Option<u32>,
-    /// The time-to-collision rule (alone or in a union) extrapolates each vehicle with its
-    /// acceleration along its path (a braking car slows to a stop), not at constant velocity.
+    /// The time-to-collision rule (alone or in a union) extrapolates each vehicle's braking
+    /// along its path (a braking car slows to a stop; one speeding up keeps its speed), not
+    /// constant velocity.
     /// The bundled card's alert policy does so already; `--no-ttc-accel` sets that aside.
     #[arg(long, conflicts_with_all = ["model_only", "no_ttc_accel"])]
     pub ttc_accel: bool,
-    /// The card's alert policy's TTC rule extrapolates at constant velocity (as before stop 29).
+    /// The card's alert policy's TTC rule extrapolates at constant velocity.
     #[arg(long, conflicts_with = "model_only")]
     pub no_ttc_accel: bool,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).

@@ -10,9 +10,9 @@
 //!   `−(Δp · Δv) / |Δp|` (m/s, positive when approaching), at the collision for collisions and
 //!   for the alert that preceded one; for other alerts at the time of the smallest gap.
 //! - `min_gap_m`: the smallest distance between the two boxes ([`crate::geom::Obb::distance`],
-//!   0 at contact) sampled every 0.05 s over the approach. Before stop 30 it was
-//!   [`crate::geom::Obb::gap`], the largest separating gap over the four axes, a lower bound
-//!   that read less than the true distance when the boxes were offset both along and across.
+//!   0 at contact) sampled every 0.05 s over the approach: not [`crate::geom::Obb::gap`], the
+//!   largest separating gap over the four axes, a lower bound that reads less than the true
+//!   distance when the boxes are offset both along and across.
 //! - `min_ttc_s`: the smallest constant-velocity time-to-collision over the approach
 //!   ([`super::TtcRule::ttc`] with a 10 s horizon); `None` when the boxes would not touch within
 //!   10 s at any sample.

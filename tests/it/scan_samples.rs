@@ -328,7 +328,7 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
 /// column, pinned to `tests/data/sample_events_ttc.csv`: speed work on the scan (road-frame
 /// searches, conditioning, contact tests) must not change a single figure. Regenerate the file
 /// only for a deliberate change of the method, and say why in the commit. The grid-only scan
-/// (`--start-substeps 1`, the default until stop 29) is pinned to `sample_events_ttc_grid.csv`,
+/// (`--start-substeps 1`, the grid alone) is pinned to `sample_events_ttc_grid.csv`,
 /// the file as it was before alert starts were refined: the refinement moves only alert starts
 /// (and the leads they give), so every other figure is the same in both.
 #[test]

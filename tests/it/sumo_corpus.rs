@@ -146,7 +146,7 @@ fn the_fresh_collision_hold_out_reads_and_matches_its_truth() {
     );
 }
 
-/// The second fresh collision hold-out (`validation/sumo-fresh2/`, seed 43, built in stop 28
+/// The second fresh collision hold-out (`validation/sumo-fresh2/`, seed 43, built
 /// after its use was declared, to test the bundled model's alert policy once).
 #[test]
 fn the_second_fresh_collision_hold_out_reads_and_matches_its_truth() {
@@ -158,7 +158,7 @@ fn the_second_fresh_collision_hold_out_reads_and_matches_its_truth() {
     );
 }
 
-/// The third fresh collision hold-out (`validation/sumo-fresh3/`, seed 53, built in stop 28
+/// The third fresh collision hold-out (`validation/sumo-fresh3/`, seed 53, built
 /// after its use was declared, to test `--ttc-lateral 1.5` once).
 #[test]
 fn the_third_fresh_collision_hold_out_reads_and_matches_its_truth() {
@@ -170,7 +170,7 @@ fn the_third_fresh_collision_hold_out_reads_and_matches_its_truth() {
     );
 }
 
-/// The fourth fresh collision hold-out (`validation/sumo-fresh4/`, seed 61, built in stop 29
+/// The fourth fresh collision hold-out (`validation/sumo-fresh4/`, seed 61, built
 /// after its use was declared, to test alert starts between grid points once).
 #[test]
 fn the_fourth_fresh_collision_hold_out_reads_and_matches_its_truth() {
@@ -182,7 +182,7 @@ fn the_fourth_fresh_collision_hold_out_reads_and_matches_its_truth() {
     );
 }
 
-/// The fifth fresh collision hold-out (`validation/sumo-fresh5/`, seed 71, built in stop 29
+/// The fifth fresh collision hold-out (`validation/sumo-fresh5/`, seed 71, built
 /// after its use was declared, to test the TTC rule's accelerations once).
 #[test]
 fn the_fifth_fresh_collision_hold_out_reads_and_matches_its_truth() {
@@ -194,7 +194,7 @@ fn the_fifth_fresh_collision_hold_out_reads_and_matches_its_truth() {
     );
 }
 
-/// The sixth fresh collision hold-out (`validation/sumo-fresh6/`, seed 79, built in stop 30
+/// The sixth fresh collision hold-out (`validation/sumo-fresh6/`, seed 79, built
 /// after its use was declared, to test the union's model threshold 0.45 once).
 #[test]
 fn the_sixth_fresh_collision_hold_out_reads_and_matches_its_truth() {
@@ -355,7 +355,7 @@ fn the_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
 }
 
 /// The second fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh2/`, built by
-/// `build_corpus.py --seed 47 --ordinary-only 180 --all-reported --mcap-only` in stop 28, for
+/// `build_corpus.py --seed 47 --ordinary-only 180 --all-reported --mcap-only`, for
 /// the alert policy's test): 180 logs, three hours, all in the reported split.
 #[test]
 fn the_second_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
@@ -366,7 +366,7 @@ fn the_second_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
 }
 
 /// The third fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh3/`, built by
-/// `build_corpus.py --seed 59 --ordinary-only 180 --all-reported --mcap-only` in stop 28, for
+/// `build_corpus.py --seed 59 --ordinary-only 180 --all-reported --mcap-only`, for
 /// the test of `--ttc-lateral 1.5`): 180 logs, three hours, all in the reported split.
 #[test]
 fn the_third_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
@@ -377,7 +377,7 @@ fn the_third_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
 }
 
 /// The fourth fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh4/`, built by
-/// `build_corpus.py --seed 67 --ordinary-only 180 --all-reported --mcap-only` in stop 29, for
+/// `build_corpus.py --seed 67 --ordinary-only 180 --all-reported --mcap-only`, for
 /// the test of alert starts between grid points): 180 logs, three hours, all reported.
 #[test]
 fn the_fourth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
@@ -388,7 +388,7 @@ fn the_fourth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
 }
 
 /// The fifth fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh5/`, built by
-/// `build_corpus.py --seed 73 --ordinary-only 180 --all-reported --mcap-only` in stop 29, for
+/// `build_corpus.py --seed 73 --ordinary-only 180 --all-reported --mcap-only`, for
 /// the test of the TTC rule's accelerations): 180 logs, three hours, all reported.
 #[test]
 fn the_fifth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
@@ -399,7 +399,7 @@ fn the_fifth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
 }
 
 /// The sixth fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh6/`, built by
-/// `build_corpus.py --seed 83 --ordinary-only 180 --all-reported --mcap-only` in stop 30, for
+/// `build_corpus.py --seed 83 --ordinary-only 180 --all-reported --mcap-only`, for
 /// the test of the union's model threshold 0.45): 180 logs, three hours, all reported.
 #[test]
 fn the_sixth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
