@@ -301,22 +301,35 @@ fn run_table1(
     Ok(())
 }
 
-fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
+/// The model `--model` names (default the bundled one) scored as `scan` scores it with the
+/// policy flags: (its source, its SHA-256, the scorer, the `--ttc-lateral` cap as checked).
+fn policy_scorer(
+    args: &EvalArgs,
+) -> anyhow::Result<(
+    ModelSource,
+    String,
+    Box<dyn crate::scan::WindowScorer>,
+    Option<f64>,
+)> {
     let source = ModelSource::resolve(args.model.as_deref());
     let loaded = source
         .load()
         .with_context(|| format!("loading the model: {source}"))?;
-    let (model, sha256) = (loaded.model, loaded.sha256);
     let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
     let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
     let (scorer, _) = policy
         .scorer_with(
-            model,
+            loaded.model,
             lateral,
             super::scan::accel_flag(args.ttc_accel, args.no_ttc_accel),
             None,
         )
         .map_err(anyhow::Error::msg)?;
+    Ok((source, loaded.sha256, scorer, lateral))
+}
+
+fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
+    let (source, sha256, scorer, lateral) = policy_scorer(args)?;
     // Checked as `scan` checks it: by the scan settings' own validation.
     let mut settings = crate::scan::ScanSettings::default();
     if let Some(n) = args.start_substeps {
@@ -389,21 +402,7 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
 
 fn run_real_traffic(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     use crate::mlcp::real_traffic::{self as rt, RealTraffic, SweepPoint};
-    let source = ModelSource::resolve(args.model.as_deref());
-    let loaded = source
-        .load()
-        .with_context(|| format!("loading the model: {source}"))?;
-    let (model, sha256) = (loaded.model, loaded.sha256);
-    let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
-    let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
-    let (scorer, _) = policy
-        .scorer_with(
-            model,
-            lateral,
-            super::scan::accel_flag(args.ttc_accel, args.no_ttc_accel),
-            None,
-        )
-        .map_err(anyhow::Error::msg)?;
+    let (source, sha256, scorer, _) = policy_scorer(args)?;
     let thresholds: &[f64] = if args.no_sweep { &[] } else { &args.sweep };
     for &p in thresholds {
         if !(0.0..1.0).contains(&p) {

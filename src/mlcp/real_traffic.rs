@@ -11,7 +11,6 @@
 use crate::condition::condition_frame;
 use crate::fault::FaultConfig;
 use crate::frame::{ActorTrack, TrajectoryFrame};
-use crate::geom::Obb;
 use crate::ingest::{read_log, ReadOptions};
 use crate::mlcp::corpus::Part;
 use crate::report::stats::Rate;
@@ -191,16 +190,7 @@ pub fn closest_approach(ego: &ActorTrack, other: &ActorTrack, from: f64, to: f64
         let (Some(o), e) = (other.at(t), ego.sample(i)) else {
             continue;
         };
-        let (be, bo) = (
-            Obb::new(e.x, e.y, e.yaw, e.length, e.width),
-            Obb::new(o.x, o.y, o.yaw, o.length, o.width),
-        );
-        let d = if be.overlaps(&bo) {
-            0.0
-        } else {
-            be.distance(&bo)
-        };
-        gap = gap.min(d);
+        gap = gap.min(e.obb().distance(&o.obb()));
         min_ttc = min_ttc.min(ttc.ttc(&e, &o));
     }
     (gap, min_ttc)

@@ -71,11 +71,6 @@ pub fn collisions(
     let touch = crate::scan::contact::ContactConfig::default();
     let tracks = conditioned.tracks();
     let raw_tracks = raw.tracks();
-    let raw_of = |i: usize| {
-        raw_tracks
-            .get(i)
-            .filter(|r| r.actor_id == tracks[i].actor_id)
-    };
     let pairs: Vec<(usize, usize)> = tracks
         .iter()
         .enumerate()
@@ -94,7 +89,7 @@ pub fn collisions(
     let mut out: Vec<Contact> = pairs
         .par_iter()
         .filter_map(|&(e, o)| {
-            let raw = raw_of(e).zip(raw_of(o));
+            let raw = crate::scan::collision::recorded_pair(&raw_tracks, &tracks, e, o);
             crate::scan::collision::contacts(&tracks[e], &tracks[o], raw, step_s, &touch)
                 .into_iter()
                 .find(|(_, f)| f.is_collision())

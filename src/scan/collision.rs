@@ -74,6 +74,18 @@ pub fn first_contact_from(a: &ActorTrack, b: &ActorTrack, step_s: f64, from: f64
     }
 }
 
+/// The recorded tracks of the `e`-th and `o`-th of `tracks` (the conditioned ones, which keep
+/// the recorded rows, ids and order), or `None` when they do not line up.
+pub fn recorded_pair<'r, 'a>(
+    raw: &'r [ActorTrack<'a>],
+    tracks: &[ActorTrack],
+    e: usize,
+    o: usize,
+) -> Option<(&'r ActorTrack<'a>, &'r ActorTrack<'a>)> {
+    let of = |i: usize| raw.get(i).filter(|r| r.actor_id == tracks[i].actor_id);
+    of(e).zip(of(o))
+}
+
 /// At most this many touches per pair are listed before the scan stops looking.
 const MAX_CONTACTS: usize = 100;
 

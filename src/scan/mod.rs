@@ -129,7 +129,7 @@ pub struct ScanSettings {
     /// first window are scored too, and the run starts at the earliest of them that alerts
     /// (back to the first that does not): an alert can start between grid points, as it would
     /// in a scan every R/N, at the cost of a few windows per run. 1: off (`--start-substeps`);
-    /// default 2 (chosen on SUMO validation logs, README "Alert starts between grid points").
+    /// default 2 (chosen on SUMO validation logs, docs/ "Alert starts between grid points").
     /// Left out of the serialised settings when 1, so that shard manifests written before it
     /// keep their settings id for a scan that gives what they recorded.
     #[serde(skip_serializing_if = "is_one")]
@@ -371,13 +371,7 @@ pub fn scan_conditioned(
     let keep = |i: usize| settings.classes.contains(&tracks[i].class);
     let egos: Vec<usize> = egos.into_iter().filter(|&e| !each || keep(e)).collect();
     let scanned = |o: usize, e: usize| o != e && keep(o);
-    // The recorded tracks, in the same order (conditioning keeps the rows, ids and order).
     let raw_tracks = c.raw.tracks();
-    let raw_of = |i: usize| {
-        raw_tracks
-            .get(i)
-            .filter(|r| r.actor_id == tracks[i].actor_id)
-    };
     // (ego index, other index, ego segment, other segment): the ego's index picks its road
     // frame.
     let mut pairs: Vec<(usize, usize, ActorTrack, ActorTrack)> = Vec::new();
@@ -425,7 +419,7 @@ pub fn scan_conditioned(
     let scan_one =
         |batch: &mut Batch, (e, o, ego, other): &(usize, usize, ActorTrack, ActorTrack)| {
             let (road, traffic) = roads[*e].as_ref().expect("a road frame per ego");
-            let raw = raw_of(*e).zip(raw_of(*o));
+            let raw = collision::recorded_pair(&raw_tracks, &tracks, *e, *o);
             let touches =
                 collision::contacts(ego, other, raw, settings.contact_step_s, &settings.contact);
             let mut r = scan_pair(

@@ -1,6 +1,6 @@
 //! A scorer that alerts when either of two does: a model (an MLCP) or the time-to-collision
 //! rule (`scan --or-ttc S`, or a model card's alert policy). On SUMO's logs the MLCP and the
-//! TTC rule alert different collisions (README, "The bundled model's alert policy"), so the
+//! TTC rule alert different collisions (docs/, "The bundled model's alert policy"), so the
 //! bundled model's card makes their union its default ([`Policy`]).
 //!
 //! Each window's row is the model's features followed by two columns: the time to collision at
@@ -164,14 +164,6 @@ pub fn horizon(flag: &str, s: f64) -> Result<f64, String> {
     }
 }
 
-/// Whether the two tracks head the same way at `t` ([`super::scorer::same_direction`]).
-fn same_direction_at(ego: &ActorTrack, other: &ActorTrack, t: f64) -> bool {
-    match (ego.at(t), other.at(t)) {
-        (Some(e), Some(o)) => super::scorer::same_direction(&e, &o),
-        _ => false,
-    }
-}
-
 thread_local! {
     /// The model's columns of a batch, copied out of the wider rows (reused across batches).
     static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
@@ -219,6 +211,24 @@ impl OrTtc {
     pub fn inner(&self) -> &dyn WindowScorer {
         self.inner.as_ref()
     }
+
+    /// The union's two columns at `t` from one pair of states: the TTC rule's time to
+    /// collision, and 1 where the two head the same way ([`super::scorer::same_direction`]),
+    /// else 0. `false` when a track has no state at `t`.
+    fn ttc_and_direction(
+        &self,
+        ego: &ActorTrack,
+        other: &ActorTrack,
+        t: f64,
+        out: &mut [f64],
+    ) -> bool {
+        let (Some(e), Some(o)) = (ego.at(t), other.at(t)) else {
+            return false;
+        };
+        out[0] = self.ttc.ttc(&e, &o);
+        out[1] = f64::from(u8::from(super::scorer::same_direction(&e, &o)));
+        true
+    }
 }
 
 impl WindowScorer for OrTtc {
@@ -253,11 +263,8 @@ impl WindowScorer for OrTtc {
         out: &mut [f64],
     ) -> bool {
         let (model, rest) = out.split_at_mut(self.inner.n_features());
-        rest[1] = f64::from(u8::from(same_direction_at(ego, other, t_end)));
         self.inner.features(road, traffic, ego, other, t_end, model)
-            && self
-                .ttc
-                .features(road, traffic, ego, other, t_end, &mut rest[..1])
+            && self.ttc_and_direction(ego, other, t_end, rest)
     }
     fn grid_features(
         &self,
@@ -271,12 +278,9 @@ impl WindowScorer for OrTtc {
     ) -> bool {
         let (model, rest) = out.split_at_mut(self.inner.n_features());
         let t_end = k as f64 * self.inner.timing().step_s;
-        rest[1] = f64::from(u8::from(same_direction_at(ego, other, t_end)));
         self.inner
             .grid_features(steps, road, traffic, ego, other, k, model)
-            && self
-                .ttc
-                .features(road, traffic, ego, other, t_end, &mut rest[..1])
+            && self.ttc_and_direction(ego, other, t_end, rest)
     }
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>) {
         let mut sources = Vec::with_capacity(rows.len() / self.n_features());
