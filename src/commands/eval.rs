@@ -301,16 +301,17 @@ fn run_table1(
     Ok(())
 }
 
-/// The model `--model` names (default the bundled one) scored as `scan` scores it with the
-/// policy flags: (its source, its SHA-256, the scorer, the `--ttc-lateral` cap as checked).
-fn policy_scorer(
-    args: &EvalArgs,
-) -> anyhow::Result<(
-    ModelSource,
-    String,
-    Box<dyn crate::scan::WindowScorer>,
-    Option<f64>,
-)> {
+/// The model `--model` names (default the bundled one), scored as `scan` scores it with the
+/// policy flags.
+struct PolicyScorer {
+    source: ModelSource,
+    sha256: String,
+    scorer: Box<dyn crate::scan::WindowScorer>,
+    /// `--ttc-lateral` as checked.
+    lateral: Option<f64>,
+}
+
+fn policy_scorer(args: &EvalArgs) -> anyhow::Result<PolicyScorer> {
     let source = ModelSource::resolve(args.model.as_deref());
     let loaded = source
         .load()
@@ -325,11 +326,21 @@ fn policy_scorer(
             None,
         )
         .map_err(anyhow::Error::msg)?;
-    Ok((source, loaded.sha256, scorer, lateral))
+    Ok(PolicyScorer {
+        source,
+        sha256: loaded.sha256,
+        scorer,
+        lateral,
+    })
 }
 
 fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
-    let (source, sha256, scorer, lateral) = policy_scorer(args)?;
+    let PolicyScorer {
+        source,
+        sha256,
+        scorer,
+        lateral,
+    } = policy_scorer(args)?;
     // Checked as `scan` checks it: by the scan settings' own validation.
     let mut settings = crate::scan::ScanSettings::default();
     if let Some(n) = args.start_substeps {
@@ -402,7 +413,12 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
 
 fn run_real_traffic(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     use crate::mlcp::real_traffic::{self as rt, RealTraffic, SweepPoint};
-    let (source, sha256, scorer, _) = policy_scorer(args)?;
+    let PolicyScorer {
+        source,
+        sha256,
+        scorer,
+        ..
+    } = policy_scorer(args)?;
     let thresholds: &[f64] = if args.no_sweep { &[] } else { &args.sweep };
     for &p in thresholds {
         if !(0.0..1.0).contains(&p) {
