@@ -1,5 +1,5 @@
 #!/bin/sh
-# The lints every commit must pass (README, "Set-up"): rustfmt, and clippy with warnings denied,
+# The lints every commit must pass (docs/, "Set-up"): rustfmt, and clippy with warnings denied,
 # with the `lstm` feature on every target and without it on the library and tests (the code
 # behind `cfg(not(feature = "lstm"))`). `.ci/run` checks the formatting only: clippy's check
 # build of every dependency (≈ 8 min on 2 cores) does not fit CI's 30 minutes beside the tests.

@@ -1,6 +1,6 @@
 #!/bin/sh
 # Rebuilds the bundled model (models/default.mlcp and its card) from nothing: the generation
-# recipe, then training with the settings chosen on validation data (README, "The bundled
+# recipe, then training with the settings chosen on validation data (docs/, "The bundled
 # model"). The alert threshold 0.3 was chosen on the SUMO ordinary corpus's validation part
 # (reports/eval-transfer-choice/selection_rule.md, stop 27), so it is stored, not re-fitted.
 # The default alert policy, the model at 0.45 (0.4 until stop 30) or the TTC rule at 2.5 s, was chosen on the same

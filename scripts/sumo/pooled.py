@@ -2,7 +2,7 @@
 """Pooled figures over every SUMO set on this machine, from `mlcp-audit scan` outputs.
 
 Used in stop 30 to choose the union's model threshold on the spent sets pooled as validation
-data (README, "The union's model threshold: 0.45 since stop 30") and for "What the default
+data (docs/, "The union's model threshold: 0.45 since stop 30") and for "What the default
 still misses, and why". Standard library only. Two steps:
 
     scripts/sumo/pooled.py scan NAME [scan flags ...]   # scans every set into target/pooled/NAME/

@@ -76,7 +76,7 @@ pub struct TrainArgs {
     pub lstm_epochs: Option<usize>,
     /// Leave late avoiders out of the train and calibration parts (not the test part): near
     /// misses (closest approach under 1 m) whose ego first brakes only after the window ends,
-    /// so that up to then they are their own collision twins (README, "late avoiders").
+    /// so that up to then they are their own collision twins (docs/, "late avoiders").
     #[arg(long)]
     pub drop_late_avoiders: bool,
     /// Forest only: set the alert threshold on out-of-fold scores of all negatives of the

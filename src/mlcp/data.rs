@@ -273,7 +273,7 @@ const AVOID_LOOKBACK_S: f64 = 6.0;
 /// True for a near miss whose window ending at `t_end` cannot see how it ends: the boxes come
 /// within [`NEAR_MISS_GAP`] of each other at `ref_t` (a negative's closest approach), and the ego
 /// first brakes harder than [`AVOID_DECEL`] only after the window, in (`t_end`, `ref_t`]. Up to
-/// the window's end such a run is its own collision twin (README, "late avoiders").
+/// the window's end such a run is its own collision twin (docs/, "late avoiders").
 pub fn late_avoider(ego: &ActorTrack, other: &ActorTrack, t_end: f64, ref_t: f64) -> bool {
     let near = match (ego.at(ref_t), other.at(ref_t)) {
         (Some(e), Some(o)) => e.obb().gap(&o.obb()) < NEAR_MISS_GAP,

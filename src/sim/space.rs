@@ -27,7 +27,7 @@ pub struct BehaviourSpace {
     /// Paths of the `lateral_safe` family (ordinary traffic with lateral motion at a safe
     /// distance), as a multiple of N; 0 leaves the family out. The recipe: 4, like the other
     /// families (with `cut_in_gap` starting at -1.5 m it was chosen at matched false alerts on
-    /// the SUMO validation logs; README, "The bundled model").
+    /// the SUMO validation logs; docs/method.md, "The bundled model").
     pub lateral_safe_scale: f64,
     /// Paths of the `dense` family (dense ordinary traffic: many vehicles in every lane, side
     /// by side with the ego, changing lanes with room, wandering inside their lanes), as a
@@ -62,7 +62,7 @@ pub struct BehaviourSpace {
     /// vehicle a leader, and only pushed cut-ins have one here. 0 (the recipe's value) draws
     /// nothing, so the recipe's data are unchanged. Tried at 0.5 over four seeds on the SUMO
     /// validation logs: about half the false alerts at equal thresholds, a little less recall
-    /// (README, "Seeds matter"); not adopted.
+    /// (docs/, "Seeds matter"); not adopted.
     pub leader_share: f64,
     /// Speed of ordinary traffic's adjacent-lane vehicle ahead minus the ego's, m/s (the
     /// recipe: 0..4, always pulling away). A draw below 0 is a slower vehicle the ego closes
