@@ -4,7 +4,7 @@
 Usage: scripts/transfer_seeds.py LABEL=PATTERN [LABEL=PATTERN ...]
 
 PATTERN names one model's runs with `{s}` for the seed (0-3), e.g.
-reports/eval-transfer-sliding/sl3-s{s}: it reads PATTERN-val/ (the main corpus's validation
+reports/trial/sl3-s{s} (the outputs of your own runs): it reads PATTERN-val/ (the main corpus's validation
 part) and PATTERN-extra/ (validation/sumo-extra), each a `transfer.csv` + `transfer_curve.csv`,
 and the model's card at DIR/cards/NAME.card.json. Prints one Markdown row per label: the
 conformal thresholds' range, the in-simulation held-out F1 at the majority vote, the extra

@@ -1,9 +1,8 @@
 #!/usr/bin/env python3
 """Pooled figures over every SUMO set on this machine, from `mlcp-audit scan` outputs.
 
-Used in stop 30 to choose the union's model threshold on the spent sets pooled as validation
-data (docs/, "The union's model threshold: 0.45 since stop 30") and for "What the default
-still misses, and why". Standard library only. Two steps:
+Used to score candidates on the spent sets pooled as validation data (docs/validation.md,
+"How a change is chosen and scored") and for "What the default misses, and why". Standard library only. Two steps:
 
     scripts/sumo/pooled.py scan NAME [scan flags ...]   # scans every set into target/pooled/NAME/
     scripts/sumo/pooled.py score NAME [NAME ...]        # recall >= 1 s, near misses, alerts
