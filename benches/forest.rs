@@ -6,11 +6,12 @@
 //! the "all threads" cases, an explicit 1-thread pool for the "1 thread" ones.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use mlcp_audit::features::{window_features, FeatureSpec, Traffic};
-use mlcp_audit::frame::TrajectoryFrame;
-use mlcp_audit::mlcp::synthetic::{synth_path, SynthKind};
-use mlcp_audit::mlcp::{fit_forest, Backend, CompiledForest, ForestParams};
-use mlcp_audit::road::RoadFrame;
+use mlcp_features::road::RoadFrame;
+use mlcp_features::{window_features, FeatureSpec, Traffic};
+use mlcp_frame::TrajectoryFrame;
+use mlcp_model::{Backend, CompiledForest, ForestParams};
+use mlcp_train::fit_forest;
+use mlcp_train::synthetic::{synth_path, SynthKind};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use std::hint::black_box;

@@ -10,12 +10,12 @@
 //! `cargo bench --bench mcap_decode`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use mlcp_audit::ingest::mcap::{self, WriteOptions};
-use mlcp_audit::ingest::ros2::map::{ObjectsDecoder, OdomDecoder};
-use mlcp_audit::ingest::ros2::msgdefs;
-use mlcp_audit::ingest::ros2::schema::compile_text;
-use mlcp_audit::ingest::ros2::synth::synthetic_frame;
-use mlcp_audit::ingest::ReadOptions;
+use mlcp_ingest::mcap::{self, WriteOptions};
+use mlcp_ingest::ros2::map::{ObjectsDecoder, OdomDecoder};
+use mlcp_ingest::ros2::msgdefs;
+use mlcp_ingest::ros2::schema::compile_text;
+use mlcp_ingest::ros2::synth::synthetic_frame;
+use mlcp_ingest::ReadOptions;
 use std::time::Duration;
 
 // The binary's allocator (src/main.rs), so that the bench measures what the tool does.

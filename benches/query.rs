@@ -9,13 +9,13 @@
 mod scan_common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mlcp_audit::fault::FaultConfig;
-use mlcp_audit::frame::io::{write, TableFormat};
-use mlcp_audit::frame::TrajectoryFrame;
-use mlcp_audit::ingest::{read_log, ReadOptions};
-use mlcp_audit::query::{query, QuerySettings, Selection};
-use mlcp_audit::scan::scripted::{frame, pace_pack, Script};
-use mlcp_audit::scan::MlcpScorer;
+use mlcp_fault::FaultConfig;
+use mlcp_frame::io::{write, TableFormat};
+use mlcp_frame::TrajectoryFrame;
+use mlcp_ingest::{read_log, ReadOptions};
+use mlcp_query::{query, QuerySettings, Selection};
+use mlcp_scan::MlcpScorer;
+use mlcp_testkit::scripted::{frame, pace_pack, Script};
 use std::time::{Duration, Instant};
 
 /// The cut-in starts here (s): half-way through the hour.
@@ -53,7 +53,7 @@ fn bench(c: &mut Criterion) {
         r.alert.as_ref().and_then(|a| a.lead_time_s),
         started.elapsed().as_secs_f64() * 1e3
     );
-    let n_events = mlcp_audit::scan::scan_frame(
+    let n_events = mlcp_scan::scan_frame(
         &frame,
         &scorer,
         &settings(Selection::Event(1)).scan,

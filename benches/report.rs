@@ -6,18 +6,18 @@
 //! written to DIR and kept (to measure the binary's memory: `/usr/bin/time -v mlcp-audit report DIR`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mlcp_audit::fault::{FaultVerdict, Party, Rule};
-use mlcp_audit::frame::io::{write_csv_df, write_parquet_df};
-use mlcp_audit::report::group::GroupBy;
-use mlcp_audit::report::load::load_scans;
-use mlcp_audit::report::output::{write_report, Formats};
-use mlcp_audit::report::{build, ReportOptions};
-use mlcp_audit::scan::report::{
+use mlcp_fault::{FaultVerdict, Party, Rule};
+use mlcp_frame::io::{write_csv_df, write_parquet_df};
+use mlcp_report::group::GroupBy;
+use mlcp_report::load::load_scans;
+use mlcp_report::output::{write_report, Formats};
+use mlcp_report::{build, ReportOptions};
+use mlcp_scan::report::{
     events_frame_detailed, logs_frame_detailed, traces_frame, EventDetail, EventTrace, LogEvent,
     LogRow,
 };
-use mlcp_audit::scan::severity::{Severity, TracePoint};
-use mlcp_audit::scan::{Event, EventKind};
+use mlcp_scan::severity::{Severity, TracePoint};
+use mlcp_scan::{Event, EventKind};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};

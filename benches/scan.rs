@@ -2,7 +2,7 @@
 //! (MLCP and TTC rule) and end to end from a ROS 2 MCAP bag (zstd chunks; the MLCP alone and
 //! the bundled card's default alert policy), plus the ros2
 //! helper's lighter synthetic traffic; and the `scan` command over 1,000
-//! small logs. Inputs are built at run time; the model is the bundled one when it exists
+//! small logs (the release binary, as users run it). Inputs are built at run time; the model is the bundled one when it exists
 //! (`models/default.mlcp` or `$MLCP_AUDIT_MODEL`), else a fixture forest trained on scripted
 //! windows. Run: `cargo bench --bench scan`.
 
@@ -10,16 +10,14 @@
 mod scan_common;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use mlcp_audit::commands::scan::{run, ScanArgs};
-use mlcp_audit::commands::Ctx;
-use mlcp_audit::fault::FaultConfig;
-use mlcp_audit::frame::io::{write, TableFormat};
-use mlcp_audit::frame::TrajectoryFrame;
-use mlcp_audit::ingest::ros2::bag_writer::{self, WriteOptions};
-use mlcp_audit::ingest::ros2::synth::synthetic_frame;
-use mlcp_audit::ingest::{read_log, ReadOptions};
-use mlcp_audit::scan::scripted::{frame, pace_pack};
-use mlcp_audit::scan::{scan_frame, MlcpScorer, Policy, ScanSettings, TtcRule};
+use mlcp_fault::FaultConfig;
+use mlcp_frame::io::{write, TableFormat};
+use mlcp_frame::TrajectoryFrame;
+use mlcp_ingest::ros2::bag_writer::{self, WriteOptions};
+use mlcp_ingest::ros2::synth::synthetic_frame;
+use mlcp_ingest::{read_log, ReadOptions};
+use mlcp_scan::{scan_frame, MlcpScorer, Policy, ScanSettings, TtcRule};
+use mlcp_testkit::scripted::{frame, pace_pack};
 use std::time::Duration;
 
 // The binary's allocator (src/main.rs), so that the bench measures what the tool does.
@@ -75,7 +73,7 @@ fn one_hour(c: &mut Criterion) {
     });
     g.bench_function("conditioning_only", |b| {
         b.iter(|| {
-            mlcp_audit::condition::condition_frame(&frame, &settings.conditioning)
+            mlcp_features::condition::condition_frame(&frame, &settings.conditioning)
                 .expect("condition")
         })
     });
@@ -138,20 +136,26 @@ fn many_small_logs(c: &mut Criterion) {
     scan_common::bundled_or_fixture_model()
         .save(&model_path)
         .expect("save model");
-    let args = ScanArgs {
-        model: Some(model_path),
-        ..ScanArgs::new(
-            vec![logs.display().to_string()],
-            dir.path().join("out").display().to_string(),
-        )
+    let out = dir.path().join("out");
+    let scan = || {
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_mlcp-audit"))
+            .arg("scan")
+            .arg(&logs)
+            .arg("--model")
+            .arg(&model_path)
+            .arg("--out")
+            .arg(&out)
+            .status()
+            .expect("run mlcp-audit");
+        assert!(
+            matches!(status.code(), Some(0 | 3)),
+            "scan failed: {status}"
+        );
     };
-    let ctx = Ctx { verbosity: 0 };
     let mut g = c.benchmark_group("scan_command");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     g.throughput(Throughput::Elements(1000));
-    g.bench_function("1000_small_parquet_logs", |b| {
-        b.iter(|| run(&ctx, &args).expect("scan"))
-    });
+    g.bench_function("1000_small_parquet_logs", |b| b.iter(scan));
     g.finish();
 }
 

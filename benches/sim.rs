@@ -2,8 +2,8 @@
 //! steps of 0.05 s, lane keeping and a cut-in), and a parallel CE-style batch of rollouts.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use mlcp_audit::ce::{draw_batch, GenerateConfig, WorldPlans};
-use mlcp_audit::sim::{rollout, ActorPlan, Scene, SimConfig, Start};
+use mlcp_ce::{draw_batch, GenerateConfig, WorldPlans};
+use mlcp_sim::{rollout, ActorPlan, Scene, SimConfig, Start};
 use rand::SeedableRng;
 use std::hint::black_box;
 

@@ -3,11 +3,11 @@
 //! statements. Run: `cargo bench --bench sql`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mlcp_audit::fault::{FaultVerdict, Party, Rule};
-use mlcp_audit::frame::io::{write_csv_df, write_parquet_df};
-use mlcp_audit::scan::events::{Event, EventKind};
-use mlcp_audit::scan::report::{events_frame, logs_frame, LogEvent, LogRow};
-use mlcp_audit::sql::{run, ScanTables};
+use mlcp_fault::{FaultVerdict, Party, Rule};
+use mlcp_frame::io::{write_csv_df, write_parquet_df};
+use mlcp_report::sql::{run, ScanTables};
+use mlcp_scan::events::{Event, EventKind};
+use mlcp_scan::report::{events_frame, logs_frame, LogEvent, LogRow};
 use std::path::Path;
 use std::time::Duration;
 

@@ -6,8 +6,8 @@
 //! cargo run --example condition_speed          # dev profile: our crate at opt-level 2
 //! ```
 
-use mlcp_audit::condition::{condition_frame, ConditionConfig};
-use mlcp_audit::scan::scripted::{frame, pace_pack};
+use mlcp_features::condition::{condition_frame, ConditionConfig};
+use mlcp_testkit::scripted::{frame, pace_pack};
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {

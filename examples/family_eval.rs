@@ -1,5 +1,5 @@
 //! Scores a model (alone and by its card's alert policy) and the TTC rule on fresh logs of every scripted training family
-//! (`mlcp_audit::sim::families`), family by family: collisions alerted ≥ 1 s and ≥ 3 s ahead
+//! (`mlcp_sim::families`), family by family: collisions alerted ≥ 1 s and ≥ 3 s ahead
 //! with the mean lead and fault accuracy, near misses alerted, and false alerts per hour on the
 //! families that neither collide nor nearly do (close passes, ordinary and dense traffic,
 //! lateral motion at a safe distance). Logs are drawn from the default behaviour space (with
@@ -14,13 +14,13 @@
 //! Writes `eval.md` and `eval.json` to `--out` and prints the table.
 
 use anyhow::Context;
-use mlcp_audit::fault::FaultConfig;
-use mlcp_audit::frame::TrajectoryFrame;
-use mlcp_audit::mlcp::ModelSource;
-use mlcp_audit::scan::evaluate::{evaluate, EvalReport, KnownTruth};
-use mlcp_audit::scan::{MlcpScorer, Policy, ScanSettings, TtcRule, WindowScorer};
-use mlcp_audit::sim::families::{simulate_family, Family, FamilyLog};
-use mlcp_audit::sim::BehaviourSpace;
+use mlcp_fault::FaultConfig;
+use mlcp_frame::TrajectoryFrame;
+use mlcp_model::ModelSource;
+use mlcp_scan::evaluate::{evaluate, EvalReport, KnownTruth};
+use mlcp_scan::{MlcpScorer, Policy, ScanSettings, TtcRule, WindowScorer};
+use mlcp_sim::families::{simulate_family, Family, FamilyLog};
+use mlcp_sim::BehaviourSpace;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::PathBuf;

@@ -1,43 +1,67 @@
 //! Fleet-scale benchmark (issue 15, item 5): `scan` of a prefix of 1,000 small logs and of one
 //! 1-hour 20 Hz MCAP (the scan benchmark's dense hour), from local disk and from a local S3
 //! server, in logs/s and MB/s; and the cost of resuming a sharded scan with 90 % of the inputs
-//! done, against the full sharded scan. Each line is one timed `scan` (the library's command,
-//! as the binary runs it), best of `RUNS`.
+//! done, against the full sharded scan. Each line is one timed run of the release binary's
+//! `scan` (next to this example in `target/release/`), best of `RUNS`.
 //!
 //! ```text
+//! cargo build --release                                       # the binary this times
 //! target/moto-venv/bin/moto_server -H 127.0.0.1 -p 5555 &     # .ci/run installs moto there
 //! MLCP_BENCH_S3=http://127.0.0.1:5555 cargo run --release --example fleet_storage -- [RUNS]
 //! ```
 //!
 //! Without `MLCP_BENCH_S3` only the local lines are measured.
 
-use mlcp_audit::commands::scan::{run, ScanArgs};
-use mlcp_audit::commands::Ctx;
-use mlcp_audit::ingest::mcap::{write, WriteOptions};
-use mlcp_audit::scan::scripted::{frame, pace_pack};
-use mlcp_audit::storage::out::OutDir;
+use mlcp_ingest::mcap::{write, WriteOptions};
+use mlcp_storage::out::OutDir;
+use mlcp_testkit::scripted::{frame, pace_pack};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::time::Instant;
 
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-fn args(paths: &str, out: &str, shard: Option<&str>) -> ScanArgs {
-    ScanArgs {
-        shard: shard.map(|s| s.parse().expect("a shard")),
-        ..ScanArgs::new(vec![paths.to_string()], out.to_string())
+/// The `scan` command line: `scan PATHS --out OUT [--shard I/N]`.
+fn args(paths: &str, out: &str, shard: Option<&str>) -> Vec<String> {
+    let mut a = vec!["scan".into(), paths.into(), "--out".into(), out.into()];
+    if let Some(s) = shard {
+        a.extend(["--shard".into(), s.into()]);
     }
+    a
 }
 
-/// Best wall time of `runs` scans (`prepare` runs before each, untimed).
-fn time(runs: usize, mut prepare: impl FnMut(), a: &ScanArgs) -> anyhow::Result<f64> {
-    let ctx = Ctx { verbosity: 0 };
+/// The `mlcp-audit` binary of the same profile (`target/release/` beside `examples/`).
+fn binary() -> anyhow::Result<PathBuf> {
+    let exe = std::env::current_exe()?;
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .ok_or_else(|| anyhow::anyhow!("no target directory above {}", exe.display()))?;
+    let bin = dir.join(format!("mlcp-audit{}", std::env::consts::EXE_SUFFIX));
+    anyhow::ensure!(
+        bin.exists(),
+        "{} not found: run `cargo build --release` first",
+        bin.display()
+    );
+    Ok(bin)
+}
+
+/// Best wall time of `runs` scans (`prepare` runs before each, untimed). Exit code 3 (findings)
+/// is a successful scan.
+fn time(runs: usize, mut prepare: impl FnMut(), a: &[String]) -> anyhow::Result<f64> {
+    let bin = binary()?;
     let mut best = f64::INFINITY;
     for _ in 0..runs {
         prepare();
         let t = Instant::now();
-        run(&ctx, a)?;
+        let status = Command::new(&bin).args(a).status()?;
+        anyhow::ensure!(
+            matches!(status.code(), Some(0 | 3)),
+            "`mlcp-audit {}` failed: {status}",
+            a.join(" ")
+        );
         best = best.min(t.elapsed().as_secs_f64());
     }
     Ok(best)

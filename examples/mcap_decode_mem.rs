@@ -10,9 +10,9 @@
 //! resident set size to compare against (2 x frame + file). `read FILE N` reads it N times in
 //! one process and reports the fastest (`RAYON_NUM_THREADS=1` for the one-core figure).
 
-use mlcp_audit::ingest::mcap::{self, WriteOptions};
-use mlcp_audit::ingest::ros2::synth::synthetic_frame;
-use mlcp_audit::ingest::ReadOptions;
+use mlcp_ingest::mcap::{self, WriteOptions};
+use mlcp_ingest::ros2::synth::synthetic_frame;
+use mlcp_ingest::ReadOptions;
 use std::path::Path;
 use std::time::Instant;
 
@@ -39,7 +39,7 @@ fn main() -> anyhow::Result<()> {
         }
         "write-dense" => {
             // The scan benchmark's hour: the ego and 8 others keeping pace around it.
-            use mlcp_audit::scan::scripted::{frame, pace_pack};
+            use mlcp_testkit::scripted::{frame, pace_pack};
             let scripts = pace_pack();
             let f = frame(&scripts, 0.05, 3600.0 - 0.05);
             mcap::write(&f, path, &WriteOptions::default())?;

@@ -7,7 +7,7 @@
 //! simulated (straight road), rotated and moved to map offsets up to 10⁷ m, bent onto a
 //! 1000 m curve, and as a tracker would deliver it (noisy: Gaussian noise 0.08 m / 0.15 m/s /
 //! 0.01 rad on the other actors, 2 % of object messages lost, accelerations differenced;
-//! `mlcp_audit::condition::noise`).
+//! `mlcp_features::condition::noise`).
 //!
 //! ```text
 //! cargo run --release --example scan_eval -- [--per-kind 25] [--safe 100] [--seed 90000000]
@@ -20,15 +20,16 @@
 //! Writes `eval.md` and `eval.json` to `--out` and prints the table.
 
 use anyhow::Context;
-use mlcp_audit::condition::noise::{degrade, TrackerNoise};
-use mlcp_audit::fault::FaultConfig;
-use mlcp_audit::features::{frame_window, FeatureSpec};
-use mlcp_audit::frame::TrajectoryFrame;
-use mlcp_audit::mlcp::{fit_forest, ForestParams, Mlcp, ModelCard, ModelSource};
-use mlcp_audit::scan::evaluate::{evaluate, render_markdown, KnownTruth};
-use mlcp_audit::scan::{MlcpScorer, Policy, ScanSettings, TtcRule, WindowScorer};
-use mlcp_audit::sim::scenario::{simulate_scenario, ScenarioKind, ScenarioLog};
-use mlcp_audit::sim::{bend_frame, rigid_frame};
+use mlcp_fault::FaultConfig;
+use mlcp_features::condition::noise::{degrade, TrackerNoise};
+use mlcp_features::{frame_window, FeatureSpec};
+use mlcp_frame::TrajectoryFrame;
+use mlcp_model::{ForestParams, Mlcp, ModelCard, ModelSource};
+use mlcp_scan::evaluate::{evaluate, render_markdown, KnownTruth};
+use mlcp_scan::{MlcpScorer, Policy, ScanSettings, TtcRule, WindowScorer};
+use mlcp_sim::scenario::{simulate_scenario, ScenarioKind, ScenarioLog};
+use mlcp_sim::{bend_frame, rigid_frame};
+use mlcp_train::fit_forest;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;

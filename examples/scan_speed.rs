@@ -7,11 +7,11 @@
 //! cargo run --release --example scan_speed -- [RUNS]     # default 5
 //! ```
 
-use mlcp_audit::condition::condition_frame;
-use mlcp_audit::fault::FaultConfig;
-use mlcp_audit::mlcp::bundled::ModelSource;
-use mlcp_audit::scan::scripted::{frame, pace_pack};
-use mlcp_audit::scan::{scan_conditioned, MlcpScorer, ScanSettings};
+use mlcp_fault::FaultConfig;
+use mlcp_features::condition::condition_frame;
+use mlcp_model::bundled::ModelSource;
+use mlcp_scan::{scan_conditioned, MlcpScorer, ScanSettings};
+use mlcp_testkit::scripted::{frame, pace_pack};
 use std::time::Instant;
 
 #[global_allocator]

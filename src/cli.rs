@@ -1,7 +1,7 @@
 //! The command line: global flags and one `Args` struct per subcommand (clap derive; the doc
 //! comments are the `--help` text).
 
-use crate::commands;
+use crate::commands::{self, Ctx, Outcome};
 use clap::{Parser, Subcommand};
 
 /// Offline forensic analysis of autonomous-vehicle logs with machine-learned correctness
@@ -71,6 +71,34 @@ pub enum Command {
     /// List the inputs under files, folders and object-store prefixes as `scan` takes them
     /// (optionally one `--shard I/N`), without reading them: one line per input, or JSON lines.
     Ls(commands::ls::LsArgs),
+}
+
+impl Ctx {
+    /// The context the global flags ask for.
+    pub fn from_cli(cli: &Cli) -> Self {
+        Ctx {
+            verbosity: if cli.quiet { 0 } else { 1 + cli.verbose },
+        }
+    }
+}
+
+/// Runs the chosen subcommand.
+pub fn dispatch(ctx: &Ctx, command: &Command) -> anyhow::Result<Outcome> {
+    match command {
+        Command::Inspect(a) => commands::inspect::run(ctx, a),
+        Command::Convert(a) => commands::convert::run(ctx, a),
+        Command::Generate(a) => commands::generate::run(ctx, a),
+        Command::Train(a) => commands::train::run(ctx, a),
+        Command::Eval(a) => commands::eval::run(ctx, a),
+        Command::Scan(a) => commands::scan::run(ctx, a),
+        Command::Samples(a) => commands::samples::run(ctx, a),
+        Command::Report(a) => commands::report::run(ctx, a),
+        Command::Sql(a) => commands::sql::run(ctx, a),
+        Command::Query(a) => commands::query::run(ctx, a),
+        Command::Model(a) => commands::model::run(ctx, a),
+        Command::Cat(a) => commands::cat::run(ctx, a),
+        Command::Ls(a) => commands::ls::run(ctx, a),
+    }
 }
 
 #[cfg(test)]

@@ -1,9 +1,12 @@
 //! The `mlcp-audit` binary: parse the command line, run the subcommand, map the outcome to an
 //! exit code (0 clean, 1 failure, 2 usage, 3 findings, 4 some inputs unreadable).
 
+mod cli;
+mod commands;
+
 use clap::Parser;
-use mlcp_audit::cli::Cli;
-use mlcp_audit::commands::{dispatch, Ctx};
+use cli::{dispatch, Cli};
+use commands::Ctx;
 
 // mimalloc keeps freed memory for reuse and commits it in large steps: reading a bag touches
 // ~140 MB of fresh memory, and with the system allocator a fifth of the read went to page

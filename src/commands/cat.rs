@@ -2,9 +2,9 @@
 //! schema stored in the file, one per line (`--json`: one JSON object per line).
 
 use super::{Ctx, Outcome};
-use crate::ingest::ros2::dump::{dump, DumpOptions, Dumped};
-use crate::ingest::IngestError;
 use anyhow::bail;
+use mlcp_ingest::ros2::dump::{dump, DumpOptions, Dumped};
+use mlcp_ingest::IngestError;
 use std::io::Write;
 use std::path::PathBuf;
 

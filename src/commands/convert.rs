@@ -2,10 +2,10 @@
 //! and actors — ROS 2 messages to CSV/Parquet without a ROS install.
 
 use super::{Ctx, Outcome};
-use crate::frame::io::{write, TableFormat};
-use crate::ingest::ReadOptions;
-use crate::storage::input::read_location;
 use anyhow::{bail, Context};
+use mlcp_frame::io::{write, TableFormat};
+use mlcp_ingest::ReadOptions;
+use mlcp_storage::input::read_location;
 use std::path::PathBuf;
 
 /// Arguments of `mlcp-audit convert`.

@@ -4,17 +4,18 @@
 //! scored with `scan` on the external SUMO corpus, beside the TTC rule).
 
 use super::{Ctx, Outcome};
-use crate::features::FeatureSpec;
-use crate::mlcp::baselines::{RssParams, SvmParams};
-use crate::mlcp::corpus::{self, CorpusFormat, Part};
-use crate::mlcp::data::{build_windows, read_paths, PathMeta, PathType, WindowSet};
-use crate::mlcp::dtw_svm::DtwSvmParams;
-use crate::mlcp::experiments::{core_vs, lead_time, table1, Lineup};
-use crate::mlcp::lstm_net::LstmParams;
-use crate::mlcp::transfer::{self, Labels, Sweep};
-use crate::mlcp::{report, transfer_report, ForestParams, Mlcp, ModelSource};
-use crate::scan::Policy;
 use anyhow::Context;
+use mlcp_eval::corpus::{self, CorpusFormat, Part};
+use mlcp_eval::experiments::{core_vs, lead_time, table1, Lineup};
+use mlcp_eval::transfer::{self, Labels, Sweep};
+use mlcp_eval::{report, transfer_report};
+use mlcp_features::FeatureSpec;
+use mlcp_model::dtw_svm::DtwSvmParams;
+use mlcp_model::lstm_net::LstmParams;
+use mlcp_model::{ForestParams, Mlcp, ModelSource};
+use mlcp_scan::Policy;
+use mlcp_train::baselines::{RssParams, SvmParams};
+use mlcp_train::data::{build_windows, read_paths, PathMeta, PathType, WindowSet};
 use std::path::{Path, PathBuf};
 
 /// Which experiment to run.
@@ -306,7 +307,7 @@ fn run_table1(
 struct PolicyScorer {
     source: ModelSource,
     sha256: String,
-    scorer: Box<dyn crate::scan::WindowScorer>,
+    scorer: Box<dyn mlcp_scan::WindowScorer>,
     /// `--ttc-lateral` as checked.
     lateral: Option<f64>,
 }
@@ -342,7 +343,7 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         lateral,
     } = policy_scorer(args)?;
     // Checked as `scan` checks it: by the scan settings' own validation.
-    let mut settings = crate::scan::ScanSettings::default();
+    let mut settings = mlcp_scan::ScanSettings::default();
     if let Some(n) = args.start_substeps {
         settings.start_substeps = n;
     }
@@ -360,7 +361,7 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     };
     let mut threshold = scorer.threshold();
     let scorer = scorer.as_ref();
-    let fault = crate::fault::FaultConfig::default();
+    let fault = mlcp_fault::FaultConfig::default();
     if args.threshold_from_validation {
         let val = corpus::load(&args.corpus, Part::Validation, args.corpus_format)?;
         threshold = transfer::choose_threshold(&val, scorer, &sweep, &fault)?;
@@ -412,7 +413,7 @@ fn run_transfer(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
 }
 
 fn run_real_traffic(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
-    use crate::mlcp::real_traffic::{self as rt, RealTraffic, SweepPoint};
+    use mlcp_eval::real_traffic::{self as rt, RealTraffic, SweepPoint};
     let PolicyScorer {
         source,
         sha256,
@@ -426,7 +427,7 @@ fn run_real_traffic(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         }
     }
     let scorer = scorer.as_ref();
-    let fault = crate::fault::FaultConfig::default();
+    let fault = mlcp_fault::FaultConfig::default();
     let scenes = rt::load_manifest(&args.recorded, args.part)?;
     let part = format!("{:?}", args.part).to_lowercase();
     ctx.note(format!(
@@ -455,7 +456,7 @@ fn run_real_traffic(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         for &th in thresholds {
             let rec = scan(Some(th), &format!("scenes at {th:.2}"));
             let all = rt::row("all", &rec, |_| true);
-            let settings = crate::scan::ScanSettings {
+            let settings = mlcp_scan::ScanSettings {
                 parallel_pairs: false,
                 threshold: Some(th),
                 ..Default::default()

@@ -2,18 +2,18 @@
 //! search, written as the generated-data directory (frames, path table, summary, plots).
 
 use super::{Ctx, Outcome};
-use crate::ce::baseline::monte_carlo;
-use crate::ce::cost::{pair_cost, summarize, Archive};
-use crate::ce::estimate::estimate;
-use crate::ce::output::{self, BatchSummary, PathRow, RunSummary};
-use crate::ce::{
+use anyhow::Context as _;
+use mlcp_ce::baseline::monte_carlo;
+use mlcp_ce::cost::{pair_cost, summarize, Archive};
+use mlcp_ce::estimate::estimate;
+use mlcp_ce::output::{self, BatchSummary, PathRow, RunSummary};
+use mlcp_ce::{
     draw_batch, helper_paths, plot, search_pair, Batch, GenerateConfig, PairSample, PathType,
     WorldPlans,
 };
-use crate::frame::TrajectoryFrame;
-use crate::sim::families::Family;
-use crate::sim::{bend_frame, rollout, to_frame, Recorder, RolloutResult};
-use anyhow::Context as _;
+use mlcp_frame::TrajectoryFrame;
+use mlcp_sim::families::Family;
+use mlcp_sim::{bend_frame, rollout, to_frame, Recorder, RolloutResult};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -75,7 +75,7 @@ pub fn run(ctx: &Ctx, args: &GenerateArgs) -> anyhow::Result<Outcome> {
     }
     // The exact settings of this run, so that the data say how they were made (`train`'s card
     // names this file in its generation command when it is not the built-in default).
-    let used = dir.join(crate::ce::CONFIG_FILE);
+    let used = dir.join(mlcp_ce::CONFIG_FILE);
     std::fs::write(&used, toml::to_string_pretty(&cfg)?)
         .with_context(|| format!("cannot write {}", used.display()))?;
     let mut gen = Generation::new(&cfg, dir);
@@ -95,7 +95,7 @@ pub fn run(ctx: &Ctx, args: &GenerateArgs) -> anyhow::Result<Outcome> {
             args.scenarios
         ));
         let first_batch = gen.rows.iter().map(|r| r.batch_id + 1).max().unwrap_or(0);
-        let rows = crate::ce::scenarios::scenario_paths(
+        let rows = mlcp_ce::scenarios::scenario_paths(
             dir,
             args.scenarios,
             cfg.seed,
@@ -115,7 +115,7 @@ pub fn run(ctx: &Ctx, args: &GenerateArgs) -> anyhow::Result<Outcome> {
             }
         ));
         let first_batch = gen.rows.iter().map(|r| r.batch_id + 1).max().unwrap_or(0);
-        let rows = crate::ce::families::family_paths(
+        let rows = mlcp_ce::families::family_paths(
             dir,
             args.scenarios,
             cfg.seed,
@@ -248,7 +248,7 @@ impl<'a> Generation<'a> {
         &self,
         batch: &Batch,
         core: &PairSample,
-        helpers: Vec<crate::ce::HelperPath>,
+        helpers: Vec<mlcp_ce::HelperPath>,
     ) -> Vec<Pending> {
         let (p, g, a) = (&self.cfg.cost, &batch.grid, &self.archive);
         let mut out = vec![
@@ -315,7 +315,7 @@ impl<'a> Generation<'a> {
                     .draw(cfg.seed.wrapping_mul(1_000_003) ^ pair_id);
                 let frame = to_frame(&rec)
                     .and_then(|f| bend_frame(&f, kappa))
-                    .map_err(|source| crate::ce::OutputError::Frame { path_id, source })?;
+                    .map_err(|source| mlcp_ce::OutputError::Frame { path_id, source })?;
                 output::write_frame(self.dir, path_id, &frame)?;
                 Ok(frame)
             })

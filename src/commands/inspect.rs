@@ -5,12 +5,12 @@
 //! no trajectory topics is described with a note, not an error.
 
 use super::{Ctx, Outcome};
-use crate::frame::stats::{actor_stats, ActorStats};
-use crate::ingest::detect::DiscoveredKind;
-use crate::ingest::ros2::describe::{describe, McapDescription};
-use crate::ingest::ros2::msgdefs;
-use crate::ingest::{discover, read_log, IngestError, LogFormat, LogMeta, ReadOptions, TopicInfo};
-use crate::storage::input::{list_inputs, Input, Kind};
+use mlcp_frame::stats::{actor_stats, ActorStats};
+use mlcp_ingest::detect::DiscoveredKind;
+use mlcp_ingest::ros2::describe::{describe, McapDescription};
+use mlcp_ingest::ros2::msgdefs;
+use mlcp_ingest::{discover, read_log, IngestError, LogFormat, LogMeta, ReadOptions, TopicInfo};
+use mlcp_storage::input::{list_inputs, Input, Kind};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -66,7 +66,7 @@ pub fn run(ctx: &Ctx, args: &InspectArgs) -> anyhow::Result<Outcome> {
     // Local paths are walked as before; objects and prefixes are listed.
     let mut found: Vec<Either> = Vec::new();
     for loc in &args.paths {
-        if crate::storage::is_remote(loc) {
+        if mlcp_storage::is_remote(loc) {
             found.extend(
                 list_inputs(std::slice::from_ref(loc))?
                     .into_iter()
@@ -142,10 +142,7 @@ fn inspect_one(path: PathBuf, kind: DiscoveredKind, opts: &ReadOptions) -> LogRe
 }
 
 /// What a log's frame says (duration, ego, actors, metadata) into `rep`, or its read error.
-fn describe_read(
-    rep: &mut LogReport,
-    read: Result<crate::ingest::Log, crate::ingest::IngestError>,
-) {
+fn describe_read(rep: &mut LogReport, read: Result<mlcp_ingest::Log, mlcp_ingest::IngestError>) {
     match read {
         Ok(log) => {
             let (t0, t1) = log.frame.time_range();
@@ -163,7 +160,7 @@ fn describe_read(
 
 /// A local file found by walking, or an object listed.
 enum Either {
-    Local(crate::ingest::Discovered),
+    Local(mlcp_ingest::Discovered),
     Remote(Input),
 }
 

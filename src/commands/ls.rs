@@ -3,8 +3,8 @@
 //! driver (`deploy/ray/driver.py`) counts before it fans shards out, without reading any log.
 
 use super::{Ctx, Outcome};
-use crate::scan::shard::{shard_of, Shard};
-use crate::storage::input::{list_inputs, Input, Kind};
+use mlcp_storage::input::{list_inputs, Input, Kind};
+use mlcp_storage::shard::{shard_of, Shard};
 use std::collections::HashSet;
 use std::io::Write;
 

@@ -1,4 +1,4 @@
-//! One module per subcommand, each `run(ctx, args) -> Result<Outcome>`; [`dispatch`] is the one
+//! One module per subcommand, each `run(ctx, args) -> Result<Outcome>`; `cli::dispatch` is the one
 //! `match` over them. Commands turn arguments into library calls and render what users read.
 
 pub mod cat;
@@ -16,7 +16,6 @@ pub mod scan_shard;
 pub mod sql;
 pub mod train;
 
-use crate::cli::{Cli, Command};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// What every command may use: how much to say, whether to draw progress bars.
@@ -27,12 +26,6 @@ pub struct Ctx {
 }
 
 impl Ctx {
-    pub fn from_cli(cli: &Cli) -> Self {
-        Ctx {
-            verbosity: if cli.quiet { 0 } else { 1 + cli.verbose },
-        }
-    }
-
     /// Prints a line on stderr unless quiet.
     pub fn note(&self, msg: impl AsRef<str>) {
         if self.verbosity >= 1 {
@@ -83,24 +76,5 @@ impl Outcome {
         } else {
             0
         }
-    }
-}
-
-/// Runs the chosen subcommand.
-pub fn dispatch(ctx: &Ctx, command: &Command) -> anyhow::Result<Outcome> {
-    match command {
-        Command::Inspect(a) => inspect::run(ctx, a),
-        Command::Convert(a) => convert::run(ctx, a),
-        Command::Generate(a) => generate::run(ctx, a),
-        Command::Train(a) => train::run(ctx, a),
-        Command::Eval(a) => eval::run(ctx, a),
-        Command::Scan(a) => scan::run(ctx, a),
-        Command::Samples(a) => samples::run(ctx, a),
-        Command::Report(a) => report::run(ctx, a),
-        Command::Sql(a) => sql::run(ctx, a),
-        Command::Query(a) => query::run(ctx, a),
-        Command::Model(a) => model::run(ctx, a),
-        Command::Cat(a) => cat::run(ctx, a),
-        Command::Ls(a) => ls::run(ctx, a),
     }
 }

@@ -2,9 +2,9 @@
 //! binary (`show`), and the built-in model and card written out as files (`export`).
 
 use super::{Ctx, Outcome};
-use crate::mlcp::bundled::export_embedded;
-use crate::mlcp::ModelSource;
 use anyhow::Context;
+use mlcp_model::bundled::export_embedded;
+use mlcp_model::ModelSource;
 use std::path::PathBuf;
 
 /// Arguments of `mlcp-audit model`.

@@ -3,15 +3,15 @@
 //! counterfactuals (kinematic estimates); console text, `--json`, `--plot`.
 
 use super::{Ctx, Outcome};
-use crate::fault::FaultConfig;
-use crate::ingest::ReadOptions;
-use crate::mlcp::{Mlcp, ModelSource};
-use crate::query::plot::write_plot;
-use crate::query::render::render;
-use crate::query::{query, QuerySettings, Selection};
-use crate::scan::Policy;
-use crate::storage::input::read_location;
 use anyhow::Context;
+use mlcp_fault::FaultConfig;
+use mlcp_ingest::ReadOptions;
+use mlcp_model::{Mlcp, ModelSource};
+use mlcp_query::plot::write_plot;
+use mlcp_query::render::render;
+use mlcp_query::{query, QuerySettings, Selection};
+use mlcp_scan::Policy;
+use mlcp_storage::input::read_location;
 use std::path::PathBuf;
 
 /// Arguments of `mlcp-audit query`.

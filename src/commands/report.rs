@@ -3,14 +3,14 @@
 //! self-contained HTML page, Markdown and `report.json` in `reports/<name>/`.
 
 use super::{Ctx, Outcome};
-use crate::report::escape::num;
-use crate::report::group::{GroupBy, Meta};
-use crate::report::load::load_scans;
-use crate::report::output::{write_report, Formats};
-use crate::report::{build, ReportError, ReportOptions, Units};
-use crate::storage::input::TempDir;
-use crate::storage::out::OutDir;
-use crate::storage::scan_dir::{localize, LocalScan};
+use mlcp_report::escape::num;
+use mlcp_report::group::{GroupBy, Meta};
+use mlcp_report::load::load_scans;
+use mlcp_report::output::{write_report, Formats};
+use mlcp_report::{build, ReportError, ReportOptions, Units};
+use mlcp_storage::input::TempDir;
+use mlcp_storage::out::OutDir;
+use mlcp_storage::scan_dir::{localize, LocalScan};
 use std::path::PathBuf;
 
 /// Arguments of `mlcp-audit report`.

@@ -4,12 +4,12 @@
 //! in each.
 
 use super::{Ctx, Outcome};
-use crate::frame::io::{write, TableFormat};
-use crate::ingest::highd;
-use crate::ingest::ros2::bag_writer::{self, WriteOptions};
-use crate::sim::bend_frame;
-use crate::sim::scenario::{simulate_scenario, ScenarioKind};
 use anyhow::Context;
+use mlcp_frame::io::{write, TableFormat};
+use mlcp_ingest::highd;
+use mlcp_ingest::ros2::bag_writer::{self, WriteOptions};
+use mlcp_sim::bend_frame;
+use mlcp_sim::scenario::{simulate_scenario, ScenarioKind};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 

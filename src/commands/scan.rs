@@ -3,27 +3,27 @@
 //! console table.
 
 use super::{Ctx, Outcome};
-use crate::condition::condition_frame;
-use crate::fault::FaultConfig;
-use crate::features::Traffic;
-use crate::frame::io::{write_csv_df, write_parquet_df};
-use crate::frame::TrajectoryFrame;
-use crate::ingest::ReadOptions;
-use crate::mlcp::{ModelSource, MODEL_ENV};
-use crate::road::RoadFrame;
-use crate::scan::config::{parse_class_list, parse_ego_size, ClassList, ScanConfig};
-use crate::scan::or_ttc::horizon;
-use crate::scan::report::{
+use anyhow::Context;
+use mlcp_fault::FaultConfig;
+use mlcp_features::condition::condition_frame;
+use mlcp_features::road::RoadFrame;
+use mlcp_features::Traffic;
+use mlcp_frame::io::{write_csv_df, write_parquet_df};
+use mlcp_frame::TrajectoryFrame;
+use mlcp_ingest::ReadOptions;
+use mlcp_model::{ModelSource, MODEL_ENV};
+use mlcp_scan::config::{parse_class_list, parse_ego_size, ClassList, ScanConfig};
+use mlcp_scan::or_ttc::horizon;
+use mlcp_scan::report::{
     events_frame_detailed, logs_frame_detailed, render_table, traces_frame, EventDetail,
     EventTrace, LogEvent, LogRow,
 };
-use crate::scan::severity::{severity, trace};
-use crate::scan::{
+use mlcp_scan::severity::{severity, trace};
+use mlcp_scan::{
     collision, scan_conditioned, EgoChoice, LogScan, Policy, ScanSettings, TtcRule, WindowScorer,
 };
-use crate::storage::input::{list_inputs, Input, Kind, TempDir};
-use crate::storage::out::OutDir;
-use anyhow::Context;
+use mlcp_storage::input::{list_inputs, Input, Kind, TempDir};
+use mlcp_storage::out::OutDir;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -93,7 +93,7 @@ pub struct ScanArgs {
     /// `traces/`, `summary/` part files and `manifest/part-IIII-of-NNNN.jsonl`), and a rerun
     /// skips the inputs the manifest has done with the same content, model and settings.
     #[arg(long, value_name = "I/N")]
-    pub shard: Option<crate::scan::shard::Shard>,
+    pub shard: Option<mlcp_storage::shard::Shard>,
     /// The actor to scan as the ego (logs without an ego: every vehicle in turn when omitted).
     #[arg(long)]
     pub ego: Option<u64>,
@@ -127,35 +127,6 @@ pub struct ScanArgs {
     /// bicycle, pedestrian, unknown, or all; default: car,truck,bus,motorcycle,unknown).
     #[arg(long, value_name = "CLASSES", value_parser = parse_class_list)]
     pub classes: Option<ClassList>,
-}
-
-impl ScanArgs {
-    /// The arguments of `scan PATHS… --out OUT` with every other flag at its default (for
-    /// benchmarks and examples that run the command as a library call).
-    pub fn new(paths: Vec<String>, out: String) -> ScanArgs {
-        ScanArgs {
-            paths,
-            model: None,
-            ttc: None,
-            or_ttc: None,
-            model_only: false,
-            ttc_lateral: None,
-            start_substeps: None,
-            ttc_accel: false,
-            no_ttc_accel: false,
-            out,
-            shard: None,
-            ego: None,
-            threshold: None,
-            jobs: None,
-            ego_topic: None,
-            objects_topic: None,
-            fault_config: None,
-            scan_config: None,
-            ego_size: None,
-            classes: None,
-        }
-    }
 }
 
 /// The scorer and what the summary says about it.
@@ -211,7 +182,7 @@ fn model_scorer(
     path: Option<&Path>,
     policy: Policy,
     ttc_lateral: Option<f64>,
-    ttc_accel: crate::scan::or_ttc::AccelFlag,
+    ttc_accel: mlcp_scan::or_ttc::AccelFlag,
     threshold: Option<f64>,
 ) -> anyhow::Result<ScorerChoice> {
     let source = ModelSource::resolve(path);
@@ -250,7 +221,7 @@ fn model_scorer(
 }
 
 /// `--ttc-accel` / `--no-ttc-accel` (clap keeps them apart).
-pub(super) fn accel_flag(on: bool, off: bool) -> crate::scan::or_ttc::AccelFlag {
+pub(super) fn accel_flag(on: bool, off: bool) -> mlcp_scan::or_ttc::AccelFlag {
     match (on, off) {
         (true, _) => Some(true),
         (_, true) => Some(false),
@@ -615,7 +586,7 @@ pub(super) struct Totals {
 
 impl Totals {
     fn of_structs(events: &[LogEvent], rows: &[LogRow], driven_s: &[Option<f64>]) -> Totals {
-        use crate::scan::EventKind;
+        use mlcp_scan::EventKind;
         let count = |s: &str| rows.iter().filter(|r| r.status == s).count();
         let of_kind = |k: EventKind| events.iter().filter(move |e| e.event.kind == k);
         let collisions: Vec<&LogEvent> = of_kind(EventKind::Collision).collect();
@@ -688,7 +659,7 @@ pub(super) fn summary_json(
             "elapsed_s": stats.elapsed_s,
             "logs_per_s": if stats.elapsed_s > 0.0 { stats.n_scanned as f64 / stats.elapsed_s } else { 0.0 },
             "jobs": stats.jobs,
-            "bytes_fetched_from_storage": crate::storage::remote::BYTES_FETCHED.load(std::sync::atomic::Ordering::Relaxed),
+            "bytes_fetched_from_storage": mlcp_storage::remote::BYTES_FETCHED.load(std::sync::atomic::Ordering::Relaxed),
         },
     })
 }

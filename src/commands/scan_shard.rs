@@ -19,13 +19,13 @@ use super::scan::{
     Totals, ENDS_AT_CONTACT, WORKER_STACK_BYTES,
 };
 use super::{Ctx, Outcome};
-use crate::ingest::ReadOptions;
-use crate::scan::manifest::{latest, Entry, Journal};
-use crate::scan::report::{events_frame_detailed, logs_frame_detailed, traces_frame};
-use crate::scan::shard::Shard;
-use crate::storage::input::{list_inputs, Input, Kind};
-use crate::storage::out::{parquet_bytes, parquet_frame, staging_parquet_bytes, OutDir};
 use anyhow::Context;
+use mlcp_ingest::ReadOptions;
+use mlcp_scan::report::{events_frame_detailed, logs_frame_detailed, traces_frame};
+use mlcp_storage::input::{list_inputs, Input, Kind};
+use mlcp_storage::manifest::{latest, Entry, Journal};
+use mlcp_storage::out::{parquet_bytes, parquet_frame, staging_parquet_bytes, OutDir};
+use mlcp_storage::shard::Shard;
 use polars::prelude::*;
 use rayon::prelude::*;
 use std::collections::HashSet;
@@ -130,8 +130,8 @@ fn ids(
 pub fn run(ctx: &Ctx, args: &ScanArgs, shard: Shard) -> anyhow::Result<Outcome> {
     let started = Instant::now();
     let fault = match &args.fault_config {
-        Some(p) => crate::fault::FaultConfig::load(p)?,
-        None => crate::fault::FaultConfig::default(),
+        Some(p) => mlcp_fault::FaultConfig::load(p)?,
+        None => mlcp_fault::FaultConfig::default(),
     };
     let settings = settings(args, &fault)?;
     let choice = choose_scorer(args)?;
@@ -178,7 +178,7 @@ pub fn run(ctx: &Ctx, args: &ScanArgs, shard: Shard) -> anyhow::Result<Outcome> 
         objects_topic: args.objects_topic.clone(),
         ego_id: args.ego,
     };
-    let settings = crate::scan::ScanSettings {
+    let settings = mlcp_scan::ScanSettings {
         parallel_pairs: todo.len() < pool.current_num_threads(),
         ..settings
     };
@@ -263,9 +263,9 @@ struct Job<'a> {
     part: &'a str,
     ids: &'a Ids,
     opts: &'a ReadOptions,
-    scorer: &'a dyn crate::scan::WindowScorer,
-    settings: &'a crate::scan::ScanSettings,
-    fault: &'a crate::fault::FaultConfig,
+    scorer: &'a dyn mlcp_scan::WindowScorer,
+    settings: &'a mlcp_scan::ScanSettings,
+    fault: &'a mlcp_fault::FaultConfig,
     journal: &'a Mutex<Journal>,
 }
 

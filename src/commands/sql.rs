@@ -2,12 +2,12 @@
 //! tables of one or more scan folders, printed as a table, CSV or JSON, or written to a file.
 
 use super::{Ctx, Outcome};
-use crate::frame::io::write_parquet_df;
-use crate::sql::{
+use anyhow::Context;
+use mlcp_frame::io::write_parquet_df;
+use mlcp_report::sql::{
     describe, load_frames, names_frames, run as run_statement, to_json_rows, write_csv, ScanTables,
 };
-use crate::storage::scan_dir::{localize, LocalScan};
-use anyhow::Context;
+use mlcp_storage::scan_dir::{localize, LocalScan};
 use std::io::Write;
 use std::path::PathBuf;
 

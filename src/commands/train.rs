@@ -2,17 +2,17 @@
 //! alert threshold → model file + model card (Markdown and JSON beside it).
 
 use super::{Ctx, Outcome};
-use crate::features::{FeatureSpec, STEP_FEATURES};
-use crate::mlcp::card::{SlidingNegatives, SlidingPositives};
-use crate::mlcp::data::{
+use anyhow::Context;
+use mlcp_features::{FeatureSpec, STEP_FEATURES};
+use mlcp_model::card::{SlidingNegatives, SlidingPositives};
+use mlcp_model::{Backend, ForestParams, Mlcp};
+use mlcp_train::data::{
     add_to_train_part, condition_paths, data_hash, read_paths, sliding_negatives, windows_from,
     windows_of_label, WindowSet,
 };
-use crate::mlcp::seq_training::{train_family, Family};
-use crate::mlcp::split::Part;
-use crate::mlcp::training::{split_windows, TrainConfig, DEFAULT_FRACTIONS};
-use crate::mlcp::{Backend, ForestParams, Mlcp};
-use anyhow::Context;
+use mlcp_train::seq_training::{train_family, Family};
+use mlcp_train::split::Part;
+use mlcp_train::training::{split_windows, TrainConfig, DEFAULT_FRACTIONS};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -301,7 +301,7 @@ fn check_family_flags(args: &TrainArgs) -> anyhow::Result<()> {
         _ => {}
     }
     if let Some(s) = args.or_ttc {
-        crate::scan::or_ttc::horizon("--or-ttc", s).map_err(anyhow::Error::msg)?;
+        mlcp_scan::or_ttc::horizon("--or-ttc", s).map_err(anyhow::Error::msg)?;
     }
     if let Some(p) = args.or_ttc_threshold {
         if !(0.0..1.0).contains(&p) {
@@ -507,7 +507,7 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
         alert_policy: args
             .or_ttc
             .zip(args.or_ttc_threshold)
-            .map(|(ttc_s, threshold)| crate::mlcp::card::AlertPolicy {
+            .map(|(ttc_s, threshold)| mlcp_model::card::AlertPolicy {
                 ttc_s,
                 threshold,
                 ttc_lateral_s: args.or_ttc_lateral,
@@ -517,9 +517,9 @@ pub fn run(ctx: &Ctx, args: &TrainArgs) -> anyhow::Result<Outcome> {
                     or_ttc_flags(args)
                 ),
             }),
-        recipe: crate::mlcp::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {
-            crate::mlcp::recipe::Recipe {
-                rebuild: crate::mlcp::recipe::REBUILD_COMMAND.into(),
+        recipe: mlcp_train::recipe::family_sample_hash(&args.data)?.map(|(sha, n)| {
+            mlcp_train::recipe::Recipe {
+                rebuild: mlcp_train::recipe::REBUILD_COMMAND.into(),
                 generate: String::new(),
                 family_sample_sha256: sha,
                 family_paths: n,

@@ -4,12 +4,12 @@
 //! "CommonRoad scenarios" section gives the definitions compared, where CriMe's differ from
 //! ours, and the tolerances.
 
-use mlcp_audit::frame::{ActorTrack, TrajectoryFrame};
-use mlcp_audit::ingest::{read_log, ReadOptions};
-use mlcp_audit::road::headway::{
+use mlcp_features::road::headway::{
     headway_m, path_time_headway_s, time_headway_s, ttc_const_accel_s,
 };
-use mlcp_audit::road::RoadFrame;
+use mlcp_features::road::RoadFrame;
+use mlcp_frame::{ActorTrack, TrajectoryFrame};
+use mlcp_ingest::{read_log, ReadOptions};
 use std::collections::HashMap;
 use std::path::PathBuf;
 

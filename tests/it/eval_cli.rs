@@ -1,7 +1,7 @@
 //! `mlcp-audit eval` end to end on a synthetic generated-data directory: every experiment's
 //! tables and plots, and bad inputs.
 
-use mlcp_audit::mlcp::synthetic::write_dataset;
+use mlcp_train::synthetic::write_dataset;
 use std::process::Command;
 
 /// The binary under test; `MLCP_AUDIT_BIN` overrides it (several worktrees share one target

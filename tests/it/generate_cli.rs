@@ -1,9 +1,9 @@
 //! `mlcp-audit generate` end to end: the generated-data directory contract, determinism,
 //! interrupted runs, and bad input.
 
-use mlcp_audit::frame::Role;
-use mlcp_audit::frame::TrajectoryFrame;
-use mlcp_audit::geom::Obb;
+use mlcp_frame::geom::Obb;
+use mlcp_frame::Role;
+use mlcp_frame::TrajectoryFrame;
 use polars::prelude::*;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -68,10 +68,10 @@ fn writes_the_generated_data_contract() {
     );
     // The settings the run used, overrides applied, beside the data.
     let used = std::fs::read_to_string(dir.path().join("generate.toml")).unwrap();
-    let used = mlcp_audit::ce::GenerateConfig::from_toml(&used).unwrap();
+    let used = mlcp_ce::GenerateConfig::from_toml(&used).unwrap();
     assert_eq!((used.seed, used.run.batches), (4, 2));
     assert!(
-        mlcp_audit::ce::made_with_custom_config(dir.path()),
+        mlcp_ce::made_with_custom_config(dir.path()),
         "--batches 2 is not the default"
     );
     let df = read_paths(dir.path());
@@ -132,7 +132,7 @@ fn writes_the_generated_data_contract() {
             assert!((ref_t[i].unwrap() - tc).abs() < 1e-9);
             let (e, a) = (frame.track(0).unwrap(), frame.track(1).unwrap());
             let n = e.len() - 1;
-            let bx = |t: &mlcp_audit::frame::ActorTrack, k: usize| {
+            let bx = |t: &mlcp_frame::ActorTrack, k: usize| {
                 Obb::new(t.x[k], t.y[k], t.yaw[k], t.length[k], t.width[k])
             };
             assert!(bx(&e, n).overlaps(&bx(&a, n)));

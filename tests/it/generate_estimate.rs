@@ -2,8 +2,8 @@
 //! large-budget plain Monte Carlo reference on an encounter where Monte Carlo can still get the
 //! answer (P ~ 1e-3, 100,000 reference rollouts).
 
-use mlcp_audit::ce::estimate::plain_monte_carlo;
-use mlcp_audit::ce::GenerateConfig;
+use mlcp_ce::estimate::plain_monte_carlo;
+use mlcp_ce::GenerateConfig;
 use std::process::Command;
 
 /// The default encounter (P ~ 1e-3), with fewer importance samples.

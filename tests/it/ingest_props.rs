@@ -3,9 +3,9 @@
 
 use crate::common;
 use common::Workdir;
-use mlcp_audit::frame::io::{write, TableFormat};
-use mlcp_audit::frame::{FrameBuilder, RawSample, Role};
-use mlcp_audit::ingest::{highd, read_log, ReadOptions};
+use mlcp_frame::io::{write, TableFormat};
+use mlcp_frame::{FrameBuilder, RawSample, Role};
+use mlcp_ingest::{highd, read_log, ReadOptions};
 use proptest::prelude::*;
 
 fn arb_frame() -> impl Strategy<Value = Vec<RawSample>> {

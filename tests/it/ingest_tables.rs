@@ -3,8 +3,8 @@
 
 use crate::common;
 use common::*;
-use mlcp_audit::frame::io::{write, TableFormat};
-use mlcp_audit::ingest::{highd, read_log, IngestErrorKind, LogFormat, ReadOptions};
+use mlcp_frame::io::{write, TableFormat};
+use mlcp_ingest::{highd, read_log, IngestErrorKind, LogFormat, ReadOptions};
 
 fn read_err(w: &Workdir, name: &str, body: &str) -> String {
     let p = w.write(name, body);

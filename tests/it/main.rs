@@ -7,6 +7,7 @@ mod report_common;
 mod s3_common;
 mod scan_common;
 
+mod architecture;
 mod commonroad_cli;
 mod commonroad_crime;
 mod eval_cli;

@@ -2,9 +2,9 @@
 //! `convert` turns a bag into the canonical table with the same values, topic flags are honoured,
 //! and a damaged bag among good ones gives exit code 4 with the file named.
 
-use mlcp_audit::ingest::mcap::{self, WriteOptions};
-use mlcp_audit::ingest::ros2::synth::synthetic_frame;
-use mlcp_audit::ingest::{read_log, ReadOptions};
+use mlcp_ingest::mcap::{self, WriteOptions};
+use mlcp_ingest::ros2::synth::synthetic_frame;
+use mlcp_ingest::{read_log, ReadOptions};
 use std::path::Path;
 use std::process::{Command, Output};
 

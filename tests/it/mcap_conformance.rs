@@ -10,8 +10,8 @@ use crate::common;
 
 use common::{stdout, Workdir};
 use mcap::records::Record;
-use mlcp_audit::ingest::ros2::describe::describe;
-use mlcp_audit::ingest::ros2::records::{walk, Item};
+use mlcp_ingest::ros2::describe::describe;
+use mlcp_ingest::ros2::records::{walk, Item};
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;

@@ -2,12 +2,12 @@
 //! without panicking. Valid bags come from the real writer; the damage is done to their bytes, or
 //! records are crafted with `mcap::Writer`.
 
-use mlcp_audit::ingest::mcap::{self, Compression, WriteOptions};
-use mlcp_audit::ingest::ros2::cdr::Writer as CdrWriter;
-use mlcp_audit::ingest::ros2::map::{encode_object_array, encode_odometry, ObjectOut, OdomOut};
-use mlcp_audit::ingest::ros2::msgdefs;
-use mlcp_audit::ingest::ros2::synth::synthetic_frame;
-use mlcp_audit::ingest::{IngestError, IngestErrorKind, ReadOptions};
+use mlcp_ingest::mcap::{self, Compression, WriteOptions};
+use mlcp_ingest::ros2::cdr::Writer as CdrWriter;
+use mlcp_ingest::ros2::map::{encode_object_array, encode_odometry, ObjectOut, OdomOut};
+use mlcp_ingest::ros2::msgdefs;
+use mlcp_ingest::ros2::synth::synthetic_frame;
+use mlcp_ingest::{IngestError, IngestErrorKind, ReadOptions};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};

@@ -2,17 +2,17 @@
 //! messages survive encode → decode in both byte orders, schema text survives print → parse, and
 //! random or mutated bytes give errors, never panics.
 
-use mlcp_audit::ingest::mcap::{self, Compression, WriteOptions};
-use mlcp_audit::ingest::ros2::cdr::{decode_value, encode_value, Value};
-use mlcp_audit::ingest::ros2::map::{ObjectsDecoder, OdomDecoder};
-use mlcp_audit::ingest::ros2::msgdefs;
-use mlcp_audit::ingest::ros2::plan::{Plan, Request};
-use mlcp_audit::ingest::ros2::schema::{
+use mlcp_ingest::mcap::{self, Compression, WriteOptions};
+use mlcp_ingest::ros2::cdr::{decode_value, encode_value, Value};
+use mlcp_ingest::ros2::map::{ObjectsDecoder, OdomDecoder};
+use mlcp_ingest::ros2::msgdefs;
+use mlcp_ingest::ros2::plan::{Plan, Request};
+use mlcp_ingest::ros2::schema::{
     compile, compile_text, parse_schema, ArrayKind, ConstDef, Elem, FieldDef, Layout, MsgDef, Prim,
     Schema, TypeRef,
 };
-use mlcp_audit::ingest::ros2::synth::synthetic_frame;
-use mlcp_audit::ingest::ReadOptions;
+use mlcp_ingest::ros2::synth::synthetic_frame;
+use mlcp_ingest::ReadOptions;
 use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};

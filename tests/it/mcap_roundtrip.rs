@@ -1,13 +1,13 @@
 //! Round trips canonical frame → ROS 2 MCAP → frame through the real writer and reader, with
 //! every compression and both CDR byte orders, plus topic selection and metadata conventions.
 
-use mlcp_audit::frame::{Role, TrajectoryFrame};
-use mlcp_audit::ingest::mcap::{self, Compression, WriteOptions};
-use mlcp_audit::ingest::ros2::cdr::Writer as CdrWriter;
-use mlcp_audit::ingest::ros2::map::{encode_object_array, encode_odometry, ObjectOut, OdomOut};
-use mlcp_audit::ingest::ros2::msgdefs;
-use mlcp_audit::ingest::ros2::synth::synthetic_frame;
-use mlcp_audit::ingest::{read_log, IngestErrorKind, ReadOptions};
+use mlcp_frame::{Role, TrajectoryFrame};
+use mlcp_ingest::mcap::{self, Compression, WriteOptions};
+use mlcp_ingest::ros2::cdr::Writer as CdrWriter;
+use mlcp_ingest::ros2::map::{encode_object_array, encode_odometry, ObjectOut, OdomOut};
+use mlcp_ingest::ros2::msgdefs;
+use mlcp_ingest::ros2::synth::synthetic_frame;
+use mlcp_ingest::{read_log, IngestErrorKind, ReadOptions};
 use std::collections::BTreeMap;
 use std::path::Path;
 

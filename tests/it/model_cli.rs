@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::{stderr, stdout, Workdir};
-use mlcp_audit::mlcp::bundled::sha256_hex;
+use mlcp_model::bundled::sha256_hex;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -4,10 +4,10 @@
 //! fingerprinted part (the first logs of each family, by the same seeds) and hashes it as
 //! `train` did.
 
-use mlcp_audit::ce::families::family_paths;
-use mlcp_audit::ce::GenerateConfig;
-use mlcp_audit::mlcp::recipe::{family_sample_hash, REBUILD_COMMAND, SAMPLE_PER_FAMILY};
-use mlcp_audit::sim::BehaviourSpace;
+use mlcp_ce::families::family_paths;
+use mlcp_ce::GenerateConfig;
+use mlcp_sim::BehaviourSpace;
+use mlcp_train::recipe::{family_sample_hash, REBUILD_COMMAND, SAMPLE_PER_FAMILY};
 
 fn card() -> serde_json::Value {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/models/default.card.json");

@@ -3,12 +3,12 @@
 //! curves (R = 250 m … ∞, both directions) give the same collisions and fault as on the straight
 //! road. Scored with the bundled model, as `scan` would.
 
-use mlcp_audit::fault::FaultConfig;
-use mlcp_audit::frame::TrajectoryFrame;
-use mlcp_audit::mlcp::ModelSource;
-use mlcp_audit::scan::{scan_frame, Event, EventKind, MlcpScorer, ScanSettings};
-use mlcp_audit::sim::scenario::{simulate_scenario, ScenarioKind};
-use mlcp_audit::sim::{bend_frame, rigid_frame};
+use mlcp_fault::FaultConfig;
+use mlcp_frame::TrajectoryFrame;
+use mlcp_model::ModelSource;
+use mlcp_scan::{scan_frame, Event, EventKind, MlcpScorer, ScanSettings};
+use mlcp_sim::scenario::{simulate_scenario, ScenarioKind};
+use mlcp_sim::{bend_frame, rigid_frame};
 use proptest::prelude::*;
 use std::sync::OnceLock;
 

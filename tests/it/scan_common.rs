@@ -3,11 +3,12 @@
 //! not depend on the bundled model).
 #![allow(dead_code)]
 
-use mlcp_audit::features::{frame_window, FeatureSpec};
-use mlcp_audit::frame::TrajectoryFrame;
-use mlcp_audit::mlcp::{fit_forest, ForestParams, Mlcp, ModelCard, ModelSource};
-use mlcp_audit::scan::collision::first_contact;
-use mlcp_audit::scan::scripted::{frame, Script};
+use mlcp_features::{frame_window, FeatureSpec};
+use mlcp_frame::TrajectoryFrame;
+use mlcp_model::{ForestParams, Mlcp, ModelCard, ModelSource};
+use mlcp_scan::collision::first_contact;
+use mlcp_testkit::scripted::{frame, Script};
+use mlcp_train::fit_forest;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 

@@ -5,8 +5,8 @@
 use crate::common;
 
 use common::{csv_rows, stderr, stdout, Workdir};
-use mlcp_audit::mlcp::synthetic::write_dataset;
-use mlcp_audit::mlcp::Mlcp;
+use mlcp_model::Mlcp;
+use mlcp_train::synthetic::write_dataset;
 use std::path::Path;
 
 fn sample_logs() -> String {

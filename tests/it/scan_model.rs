@@ -5,7 +5,7 @@ use crate::common;
 use crate::scan_common;
 
 use common::{stderr, stdout, Workdir};
-use mlcp_audit::frame::io::{write, TableFormat};
+use mlcp_frame::io::{write, TableFormat};
 use scan_common::{cut_in, fixture_model, near_miss, safe};
 
 #[test]

@@ -5,13 +5,11 @@
 //! peak is clear of the threshold by [`MARGIN`] has an overlapping twin). Straight road; the
 //! bundled model.
 
-use mlcp_audit::condition::noise::{degrade, TrackerNoise};
-use mlcp_audit::fault::FaultConfig;
-use mlcp_audit::mlcp::ModelSource;
-use mlcp_audit::scan::{
-    scan_frame, Event, EventKind, LogScan, MlcpScorer, ScanSettings, WindowScorer,
-};
-use mlcp_audit::sim::scenario::{simulate_scenario, ScenarioKind};
+use mlcp_fault::FaultConfig;
+use mlcp_features::condition::noise::{degrade, TrackerNoise};
+use mlcp_model::ModelSource;
+use mlcp_scan::{scan_frame, Event, EventKind, LogScan, MlcpScorer, ScanSettings, WindowScorer};
+use mlcp_sim::scenario::{simulate_scenario, ScenarioKind};
 
 fn scorer() -> MlcpScorer {
     MlcpScorer::new(
@@ -22,7 +20,7 @@ fn scorer() -> MlcpScorer {
     )
 }
 
-fn scan(f: &mlcp_audit::frame::TrajectoryFrame, s: &MlcpScorer) -> LogScan {
+fn scan(f: &mlcp_frame::TrajectoryFrame, s: &MlcpScorer) -> LogScan {
     scan_frame(f, s, &ScanSettings::default(), &FaultConfig::default()).unwrap()
 }
 

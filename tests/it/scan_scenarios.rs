@@ -2,13 +2,12 @@
 //! simulator's contact time, fault matching the truth, and a model trained on other seeds
 //! alerting cut-in collisions ≥ 1 s ahead while staying quiet on safe traffic.
 
-use mlcp_audit::fault::{FaultConfig, Party};
-use mlcp_audit::features::{frame_window, FeatureSpec};
-use mlcp_audit::mlcp::{fit_forest, ForestParams, Mlcp, ModelCard};
-use mlcp_audit::scan::{
-    scan_frame, EventKind, LogScan, MlcpScorer, ScanSettings, TtcRule, WindowScorer,
-};
-use mlcp_audit::sim::scenario::{simulate_scenario, ScenarioKind, ScenarioLog};
+use mlcp_fault::{FaultConfig, Party};
+use mlcp_features::{frame_window, FeatureSpec};
+use mlcp_model::{ForestParams, Mlcp, ModelCard};
+use mlcp_scan::{scan_frame, EventKind, LogScan, MlcpScorer, ScanSettings, TtcRule, WindowScorer};
+use mlcp_sim::scenario::{simulate_scenario, ScenarioKind, ScenarioLog};
+use mlcp_train::fit_forest;
 use std::sync::OnceLock;
 
 /// Test seeds; the model below trains on seeds from `TRAIN_SEED`.

@@ -1,8 +1,8 @@
 //! Property tests of the rollout: for random hybrid paths the reported first collision is
 //! exactly the first recorded sample where two boxes overlap, and runs are deterministic.
 
-use mlcp_audit::geom::Obb;
-use mlcp_audit::sim::{rollout, to_frame, ActorPlan, Recorder, Scene, SimConfig, Start};
+use mlcp_frame::geom::Obb;
+use mlcp_sim::{rollout, to_frame, ActorPlan, Recorder, Scene, SimConfig, Start};
 use proptest::prelude::*;
 
 fn plan(cells: Vec<usize>, accel: Vec<f64>) -> ActorPlan {

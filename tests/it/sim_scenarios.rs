@@ -1,9 +1,9 @@
 //! The scripted scenarios keep their truth, are deterministic, and their frames agree with the
 //! geometry: contact exactly at the recorded collision, none before.
 
-use mlcp_audit::frame::ActorTrack;
-use mlcp_audit::geom::Obb;
-use mlcp_audit::sim::scenario::{simulate_scenario, ScenarioKind};
+use mlcp_frame::geom::Obb;
+use mlcp_frame::ActorTrack;
+use mlcp_sim::scenario::{simulate_scenario, ScenarioKind};
 
 fn bx(t: &ActorTrack, k: usize) -> Obb {
     Obb::new(t.x[k], t.y[k], t.yaw[k], t.length[k], t.width[k])

@@ -453,12 +453,12 @@ fn the_rebuilt_ordinary_corpus_matches_its_checksums_and_has_no_collision() {
 /// The corpus's truth comes from its own box geometry (`scripts/sumo/boxes.py`), written apart
 /// from mlcp-audit's on purpose. The two must still agree on what they both measure: on 300
 /// random pairs of boxes (seeded), the script's overlap test and smallest gap equal
-/// [`mlcp_audit::geom::Obb::overlaps`] and [`mlcp_audit::geom::Obb::distance`] (the distance
+/// [`mlcp_frame::geom::Obb::overlaps`] and [`mlcp_frame::geom::Obb::distance`] (the distance
 /// `scan` writes as `min_gap_m`). Needs `python3` (CI installs it); the script's self-test
 /// runs first.
 #[test]
 fn the_corpus_box_geometry_agrees_with_ours() {
-    use mlcp_audit::geom::Obb;
+    use mlcp_frame::geom::Obb;
     use rand::{Rng, SeedableRng};
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/sumo");
     let o = std::process::Command::new("python3")

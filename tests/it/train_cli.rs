@@ -1,8 +1,8 @@
 //! `mlcp-audit train` end to end on synthetic generated-data directories: outputs, determinism,
 //! the card's reproduce command, and each bad-input case.
 
-use mlcp_audit::mlcp::synthetic::write_dataset;
-use mlcp_audit::mlcp::Mlcp;
+use mlcp_model::Mlcp;
+use mlcp_train::synthetic::write_dataset;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -491,7 +491,7 @@ fn ablated_features_are_never_used_and_the_card_says_so() {
     let card = model.card().clone();
     let mut want = vec![top.clone(), "room_left".to_string()];
     let order = |n: &String| {
-        mlcp_audit::features::STEP_FEATURES
+        mlcp_features::STEP_FEATURES
             .iter()
             .position(|f| f == n)
             .unwrap()

@@ -1,0 +1,331 @@
+//! The paper's experiments on our data: Table I (forest vs SVM vs TTC and RSS rules on the
+//! grouped test split), lead time (F1 for X = 1..5 s, Fig. 7), rudimentary (train on core pairs,
+//! count rudimentary paths misclassified) and variants (train on core, test on variants, Table II).
+
+use mlcp_features::FeatureSpec;
+use mlcp_model::dtw_svm::DtwSvmParams;
+use mlcp_model::lstm_net::LstmParams;
+use mlcp_model::{Backend, ForestParams, Metrics, Mlcp, ModelError};
+use mlcp_train::baselines::{RssParams, SvmModel, SvmParams, TtcRule};
+use mlcp_train::data::{PathMeta, WindowSet};
+use mlcp_train::split::Part;
+use mlcp_train::training::{split_windows, timed_fit, DEFAULT_FRACTIONS};
+use serde::Serialize;
+use std::time::Instant;
+
+/// One classifier's held-out result.
+#[derive(Clone, Debug, Serialize)]
+pub struct ModelRow {
+    pub model: String,
+    pub metrics: Metrics,
+    /// Seconds to fit on the training windows (NaN when nothing is fitted).
+    pub train_time_s: f64,
+    pub note: String,
+}
+
+/// Table I: every model on the same grouped test split.
+#[derive(Clone, Debug, Serialize)]
+pub struct Table1 {
+    pub lead_s: f64,
+    pub train_windows: usize,
+    pub test_windows: usize,
+    pub rows: Vec<ModelRow>,
+}
+
+/// Which models an experiment runs.
+#[derive(Clone, Debug)]
+pub struct Lineup {
+    pub forest: ForestParams,
+    /// Also fit the forest with the two linfa backends (Table I only).
+    pub linfa_backends: bool,
+    pub svm: SvmParams,
+    /// The SVM with a DTW kernel (`None`: left out).
+    pub dtw_svm: Option<DtwSvmParams>,
+    /// The LSTM (`None`: left out; only fitted in builds with the `lstm` feature).
+    pub lstm: Option<LstmParams>,
+    pub rss: RssParams,
+}
+
+fn forest_row(
+    name: &str,
+    p: &ForestParams,
+    train: &WindowSet,
+    test: &WindowSet,
+) -> Result<ModelRow, ModelError> {
+    let (forest, t) = timed_fit(train, p)?;
+    let scores = forest.score_rows(&test.x);
+    Ok(ModelRow {
+        model: name.into(),
+        metrics: Metrics::from_scores(&scores, &test.y, 0.5),
+        train_time_s: t,
+        note: format!(
+            "{} trees, max depth {}, majority vote",
+            p.n_trees, p.max_depth
+        ),
+    })
+}
+
+fn dtw_svm_row(
+    spec: &FeatureSpec,
+    p: &DtwSvmParams,
+    train: &WindowSet,
+    test: &WindowSet,
+) -> Result<ModelRow, ModelError> {
+    let t0 = Instant::now();
+    let step_dim = spec.step_features.len();
+    let svm = mlcp_train::dtw_svm::fit(&train.x, &train.y, train.n_features, step_dim, p)?;
+    let train_time_s = t0.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    let d = svm.decide(&test.x);
+    let per_s = test.len() as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+    let r = &svm.report;
+    Ok(ModelRow {
+        model: "SVM (smartcore SVC, DTW kernel)".into(),
+        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+        train_time_s,
+        note: format!(
+            "exp(-gamma DTW), Sakoe-Chiba band {} steps, symmetric2, normalised by n + m, step features standardised on train; C = {}, gamma = {:.3} (1 / median DTW), {} of {} train windows, {} support vectors; Gram sample of {}: eigenvalues {:.3}..{:.3}, {} negative ({:.1}% of the positive mass), not repaired; inference {:.0} windows/s",
+            p.band, p.c, r.gamma, r.train_windows, train.len(), r.n_support, r.gram_sample,
+            r.min_eigenvalue, r.max_eigenvalue, r.negative_eigenvalues, 100.0 * r.negative_mass, per_s
+        ),
+    })
+}
+
+/// Table I / lead-time row of the LSTM: fit on the train windows but a batch-grouped fifth of
+/// them ([`mlcp_train::seq_training::validation_mask`]), which only early-stops; score the test
+/// windows (alert: score > 0.5).
+#[cfg(feature = "lstm")]
+fn lstm_row(
+    spec: &FeatureSpec,
+    p: &LstmParams,
+    paths: &[PathMeta],
+    train: &WindowSet,
+    test: &WindowSet,
+) -> Result<ModelRow, ModelError> {
+    let val = mlcp_train::seq_training::validation_mask(paths, train, p.seed);
+    let net = mlcp_train::lstm::fit(train, &val, spec.step_features.len(), p)?;
+    let t0 = std::time::Instant::now();
+    let scores = net.score_rows(&test.x, test.n_features);
+    let rate = test.len() as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+    let d = mlcp_train::baselines::Decisions {
+        alerts: scores.iter().map(|&s| s > 0.5).collect(),
+        scores,
+    };
+    let r = &net.report;
+    Ok(ModelRow {
+        model: "LSTM (candle-nn)".into(),
+        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+        train_time_s: r.train_time_s,
+        note: format!(
+            "{}; score > 0.5; inference {rate:.0} windows/s",
+            net.describe()
+        ),
+    })
+}
+
+#[cfg(not(feature = "lstm"))]
+fn lstm_row(
+    _: &FeatureSpec,
+    _: &LstmParams,
+    _: &[PathMeta],
+    _: &WindowSet,
+    _: &WindowSet,
+) -> Result<ModelRow, ModelError> {
+    Err(ModelError::Training(
+        "this build has no LSTM training: build with `--features lstm`".into(),
+    ))
+}
+
+/// Rows for every model of `lineup`, fitted on `train`, measured on `test`.
+pub fn compare(
+    spec: &FeatureSpec,
+    lineup: &Lineup,
+    paths: &[PathMeta],
+    train: &WindowSet,
+    test: &WindowSet,
+) -> Result<Vec<ModelRow>, ModelError> {
+    let mut rows = vec![forest_row(
+        "Random forest (ours: CART)",
+        &lineup.forest,
+        train,
+        test,
+    )?];
+    if lineup.linfa_backends {
+        for (name, b) in [
+            ("Random forest (linfa-trees trees)", Backend::LinfaTrees),
+            ("Random forest (linfa-ensemble)", Backend::LinfaEnsemble),
+        ] {
+            let p = ForestParams {
+                backend: b,
+                ..lineup.forest.clone()
+            };
+            let mut row = forest_row(name, &p, train, test)?;
+            row.note = format!(
+                "{}; {:.0}% of features per tree",
+                row.note,
+                100.0 * p.feature_proportion
+            );
+            rows.push(row);
+        }
+    }
+    let t0 = Instant::now();
+    let svm = SvmModel::fit(&train.x, &train.y, train.n_features, &lineup.svm)?;
+    let svm_t = t0.elapsed().as_secs_f64();
+    let d = svm.decide(&test.x);
+    rows.push(ModelRow {
+        model: "SVM (linfa-svm, Gaussian kernel)".into(),
+        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+        train_time_s: svm_t,
+        note: format!(
+            "standardised flattened window, C = {}, eps = {} x features",
+            lineup.svm.c, lineup.svm.eps_per_feature
+        ),
+    });
+    if let Some(p) = &lineup.dtw_svm {
+        rows.push(dtw_svm_row(spec, p, train, test)?);
+    }
+    if let Some(p) = &lineup.lstm {
+        rows.push(lstm_row(spec, p, paths, train, test)?);
+    }
+    let t0 = Instant::now();
+    let ttc = TtcRule::fit(spec, &train.x, &train.y);
+    let ttc_t = t0.elapsed().as_secs_f64();
+    let d = ttc.decide(spec, &test.x);
+    rows.push(ModelRow {
+        model: "TTC threshold rule".into(),
+        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+        train_time_s: ttc_t,
+        note: format!(
+            "alert when TTC at the window end < {:.1} s (threshold with the best training F1)",
+            ttc.threshold_s
+        ),
+    });
+    let d = lineup.rss.decide(spec, &test.x);
+    let r = &lineup.rss;
+    rows.push(ModelRow {
+        model: "RSS minimum safe distance".into(),
+        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+        train_time_s: f64::NAN,
+        note: format!(
+            "dangerous at the window end; rho {} s, a_accel,max {}, a_brake,min {}, a_brake,max {}, lateral a_accel,max {}, a_brake,min {} m/s2, mu {} m",
+            r.rho_s, r.a_accel_max, r.a_brake_min, r.a_brake_max, r.a_lat_accel_max, r.a_lat_brake_min, r.mu_m
+        ),
+    });
+    Ok(rows)
+}
+
+/// Train + calibration windows (everything but the test part) and the test windows.
+pub fn train_test(paths: &[PathMeta], set: &WindowSet, seed: u64) -> (WindowSet, WindowSet) {
+    let parts = split_windows(paths, set, DEFAULT_FRACTIONS, seed);
+    let train = set.subset(|i| parts[i] != Part::Test);
+    let test = set.subset(|i| parts[i] == Part::Test);
+    (train, test)
+}
+
+/// Table I at the set's lead time, plus `model` (when given) scored on the same test windows.
+pub fn table1(
+    spec: &FeatureSpec,
+    lineup: &Lineup,
+    paths: &[PathMeta],
+    set: &WindowSet,
+    model: Option<(&str, &Mlcp)>,
+) -> Result<Table1, ModelError> {
+    let (train, test) = train_test(paths, set, lineup.forest.seed);
+    let mut rows = compare(spec, lineup, paths, &train, &test)?;
+    if let Some((name, m)) = model {
+        m.check_spec(spec)?;
+        let scores = m.try_score_batch(&test.x, test.n_features)?;
+        rows.push(ModelRow {
+            model: format!("Model file {name}"),
+            metrics: Metrics::from_scores(&scores, &test.y, m.threshold()),
+            train_time_s: m.card().metrics.train_time_s,
+            note: format!(
+                "its stored threshold {:.3}; trained on {} (may overlap this test split if trained on other data)",
+                m.threshold(),
+                m.card().data.dir
+            ),
+        });
+    }
+    Ok(Table1 {
+        lead_s: set.lead_s,
+        train_windows: train.len(),
+        test_windows: test.len(),
+        rows,
+    })
+}
+
+/// F1 per model at one lead time.
+#[derive(Clone, Debug, Serialize)]
+pub struct LeadPoint {
+    pub lead_s: f64,
+    pub windows: usize,
+    pub skipped: usize,
+    pub rows: Vec<ModelRow>,
+}
+
+/// The lead-time experiment: one grouped split and one [`compare`] per lead time.
+pub fn lead_time(
+    base: &FeatureSpec,
+    lineup: &Lineup,
+    paths: &[PathMeta],
+    sets: &[WindowSet],
+) -> Result<Vec<LeadPoint>, ModelError> {
+    let lineup = Lineup {
+        linfa_backends: false,
+        ..lineup.clone()
+    };
+    sets.iter()
+        .map(|set| {
+            let spec = base.with_lead(set.lead_s);
+            let (train, test) = train_test(paths, set, lineup.forest.seed);
+            Ok(LeadPoint {
+                lead_s: set.lead_s,
+                windows: set.len(),
+                skipped: set.skipped,
+                rows: compare(&spec, &lineup, paths, &train, &test)?,
+            })
+        })
+        .collect()
+}
+
+/// Result of training on core pairs only and testing on other paths.
+#[derive(Clone, Debug, Serialize)]
+pub struct HeldOutTypes {
+    pub trained_on: String,
+    pub tested_on: String,
+    pub train_windows: usize,
+    pub test_windows: usize,
+    pub misclassified: usize,
+    pub metrics: Metrics,
+    pub train_time_s: f64,
+}
+
+/// Trains the forest on the core (vanilla/perturbed) windows and tests on the windows of paths
+/// for which `test_type` holds.
+pub fn core_vs(
+    params: &ForestParams,
+    paths: &[PathMeta],
+    set: &WindowSet,
+    tested_on: &str,
+    test_type: impl Fn(&PathMeta) -> bool,
+) -> Result<HeldOutTypes, ModelError> {
+    let train = set.subset(|i| paths[set.path_index[i]].path_type.is_core());
+    let test = set.subset(|i| test_type(&paths[set.path_index[i]]));
+    if test.is_empty() {
+        return Err(ModelError::Training(format!(
+            "the data has no {tested_on} windows"
+        )));
+    }
+    let (forest, t) = timed_fit(&train, params)?;
+    let scores = forest.score_rows(&test.x);
+    let metrics = Metrics::from_scores(&scores, &test.y, 0.5);
+    Ok(HeldOutTypes {
+        trained_on: "vanilla + perturbed (core pairs)".into(),
+        tested_on: tested_on.into(),
+        train_windows: train.len(),
+        test_windows: test.len(),
+        misclassified: metrics.fp + metrics.fn_,
+        metrics,
+        train_time_s: t,
+    })
+}

@@ -1,0 +1,247 @@
+//! Counterfactual (a), a kinematic estimate: had the ego braked at the first alert. The ego's
+//! recorded motion is kept until the alert plus a reaction delay, then replaced by the
+//! simulator's bicycle model ([`mlcp_sim::VehicleState`], jerk-limited) braking at a stated
+//! deceleration with the wheels straight; every other actor keeps its recorded motion (up to its
+//! contact with the ego, then extrapolated, see [`super::kin`]). Reports whether and when the
+//! boxes still touch (the scanner's contact check).
+
+use super::kin::{contact, min_separation, params_for, resample, sample_of, vehicle_state};
+use super::kin::{OwnedTrack, EXACT_WITHIN_M, GRID_STEP_S};
+use mlcp_frame::{ActorTrack, Sample};
+use serde::Serialize;
+
+/// What the braking ego would have met.
+#[derive(Clone, Debug, Serialize)]
+pub struct BrakingCounterfactual {
+    /// The alert the ego reacts to (s) and the actor it was about.
+    pub alert_t: f64,
+    pub alert_other_id: u64,
+    pub delay_s: f64,
+    pub decel_mps2: f64,
+    /// When braking starts (alert + delay).
+    pub brake_from_t: f64,
+    /// The ego's recorded deceleration at that moment (m/s², positive = braking).
+    pub recorded_decel_at_brake_mps2: f64,
+    pub recorded_collision_t: f64,
+    pub recorded_other_id: u64,
+    /// The ego's speed at the recorded collision time, recorded and braking (m/s).
+    pub recorded_speed_at_collision_mps: f64,
+    pub braking_speed_at_collision_mps: f64,
+    /// The first contact with any actor in the counterfactual, if any.
+    pub collision_t: Option<f64>,
+    pub collision_with: Option<u64>,
+    pub impact_speed_mps: Option<f64>,
+    /// Smallest box gap to any actor from the brake start on (m), when and to whom.
+    pub min_gap_m: f64,
+    pub min_gap_t: f64,
+    pub min_gap_with: u64,
+    /// When the braking ego stops, if within the horizon.
+    pub ego_stop_t: Option<f64>,
+    /// The counterfactual runs until here (s).
+    pub horizon_end_t: f64,
+    pub avoided: bool,
+    /// The braking ego's path from the brake start, every 0.2 s: `[t, x, y]`.
+    pub ego_path: Vec<[f64; 3]>,
+    /// The same path in road coordinates `[t, s, d]` (as the timeline's rows; filled by the
+    /// caller, which has the road frame; empty until then).
+    pub ego_path_road: Vec<[f64; 3]>,
+}
+
+/// The inputs of the braking counterfactual.
+pub struct BrakingInput<'a> {
+    pub ego: ActorTrack<'a>,
+    /// Every other actor with its usable end (its recorded contact with the ego, or its end).
+    pub others: Vec<(ActorTrack<'a>, f64)>,
+    pub alert_t: f64,
+    pub alert_other_id: u64,
+    pub collision_t: f64,
+    pub collision_other_id: u64,
+    pub delay_s: f64,
+    pub decel_mps2: f64,
+    /// The grid starts here (the window start).
+    pub t0: f64,
+    /// The road axis the others are extrapolated along.
+    pub axis: (f64, f64),
+}
+
+/// Longest counterfactual after the brake start (s).
+const MAX_HORIZON_S: f64 = 15.0;
+/// Time the counterfactual keeps running after the ego stops (s).
+const AFTER_STOP_S: f64 = 1.0;
+
+/// The ego's braking track: recorded up to `t_b`, then braking at `decel` until `t1`.
+pub fn braking_ego(ego: &ActorTrack, t0: f64, t_b: f64, decel: f64, t1: f64) -> OwnedTrack {
+    let mut out = OwnedTrack::new(ego.actor_id, ego.role);
+    // Recorded up to t_b (no extrapolation: the grid ends there too).
+    resample(ego, (t0, t_b), t_b, (1.0, 0.0), &mut out);
+    let Some(start) = ego.at(t_b).or_else(|| out.last()) else {
+        return out;
+    };
+    let p = params_for(&start);
+    let mut st = vehicle_state(&start);
+    let mut t = out.t.last().copied().unwrap_or(t_b);
+    // The first braking sample lands on the next grid time after t_b.
+    let mut from = t_b;
+    while t + GRID_STEP_S <= t1 + 1e-9 {
+        let next = t + GRID_STEP_S;
+        st.step(&p, -decel, 0.0, next - from);
+        out.push(&sample_of(&st, &start, next));
+        from = next;
+        t = next;
+    }
+    out
+}
+
+fn speed(s: &Sample) -> f64 {
+    s.vx.hypot(s.vy)
+}
+
+/// Runs the counterfactual.
+pub fn braking_counterfactual(inp: &BrakingInput) -> BrakingCounterfactual {
+    let t_b = inp.alert_t + inp.delay_s;
+    let v_b = inp.ego.at(t_b).map(|s| speed(&s)).unwrap_or(0.0);
+    let t1 = t_b + (v_b / inp.decel_mps2 + AFTER_STOP_S).min(MAX_HORIZON_S);
+    let t1 = t1.max(inp.collision_t + GRID_STEP_S);
+    let ego = braking_ego(&inp.ego, inp.t0, t_b, inp.decel_mps2, t1);
+    let mut others: Vec<OwnedTrack> = Vec::with_capacity(inp.others.len());
+    for (tr, usable) in &inp.others {
+        let mut o = OwnedTrack::new(tr.actor_id, tr.role);
+        resample(tr, (inp.t0, t1), *usable, inp.axis, &mut o);
+        others.push(o);
+    }
+    let first = others
+        .iter()
+        .filter_map(|o| contact(&ego, o).map(|t| (t, o)))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let mut gap = (f64::INFINITY, t_b, inp.collision_other_id);
+    for o in &others {
+        let mut tail = ego.clone();
+        let k = tail.t.partition_point(|&t| t < t_b - 1e-9);
+        drop_front(&mut tail, k);
+        if let Some((s, t)) = min_separation(&tail, o, EXACT_WITHIN_M) {
+            if s < gap.0 {
+                gap = (s, t, o.actor_id);
+            }
+        }
+    }
+    let ev = ego.view();
+    let impact = first.and_then(|(t, o)| {
+        let (a, b) = (ev.at(t)?, o.view().at(t)?);
+        Some((a.vx - b.vx).hypot(a.vy - b.vy))
+    });
+    let stop = ego
+        .t
+        .iter()
+        .zip(ego.vx.iter().zip(&ego.vy))
+        .find(|(&t, (vx, vy))| t > t_b && vx.hypot(**vy) < 1e-3)
+        .map(|(&t, _)| t);
+    BrakingCounterfactual {
+        alert_t: inp.alert_t,
+        alert_other_id: inp.alert_other_id,
+        delay_s: inp.delay_s,
+        decel_mps2: inp.decel_mps2,
+        brake_from_t: t_b,
+        recorded_decel_at_brake_mps2: inp.ego.at(t_b).map(|s| -vehicle_state(&s).a).unwrap_or(0.0),
+        recorded_collision_t: inp.collision_t,
+        recorded_other_id: inp.collision_other_id,
+        recorded_speed_at_collision_mps: inp
+            .ego
+            .at(inp.collision_t)
+            .map(|s| speed(&s))
+            .unwrap_or(0.0),
+        braking_speed_at_collision_mps: ev.at(inp.collision_t).map(|s| speed(&s)).unwrap_or(0.0),
+        collision_t: first.map(|f| f.0),
+        collision_with: first.map(|f| f.1.actor_id),
+        impact_speed_mps: impact,
+        min_gap_m: gap.0.max(0.0),
+        min_gap_t: gap.1,
+        min_gap_with: gap.2,
+        ego_stop_t: stop,
+        ego_path_road: Vec::new(),
+        horizon_end_t: t1,
+        avoided: first.is_none(),
+        ego_path: (0..ego.len())
+            .filter(|&i| ego.t[i] >= t_b - 1e-9 && first.is_none_or(|f| ego.t[i] <= f.0 + 0.2))
+            .step_by(4)
+            .map(|i| [ego.t[i], ego.x[i], ego.y[i]])
+            .collect(),
+    }
+}
+
+fn drop_front(tr: &mut OwnedTrack, k: usize) {
+    for c in [
+        &mut tr.t,
+        &mut tr.x,
+        &mut tr.y,
+        &mut tr.yaw,
+        &mut tr.vx,
+        &mut tr.vy,
+        &mut tr.ax,
+        &mut tr.ay,
+        &mut tr.length,
+        &mut tr.width,
+    ] {
+        c.drain(..k.min(c.len()));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mlcp_testkit::scripted::{frame, Script};
+
+    /// The ego at 25 m/s closes on a leader at 15 m/s that starts `gap0` m (centres) ahead.
+    fn run(gap0: f64, alert_t: f64) -> BrakingCounterfactual {
+        let f = frame(
+            &[
+                Script::new(0, 0.0, 0.0, 25.0),
+                Script::new(1, gap0, 0.0, 15.0),
+            ],
+            0.05,
+            12.0,
+        );
+        let (e, o) = (f.track(0).unwrap(), f.track(1).unwrap());
+        let tc = mlcp_scan::collision::first_contact(&e, &o, 0.05).unwrap();
+        braking_counterfactual(&BrakingInput {
+            ego: e,
+            others: vec![(o, tc)],
+            alert_t,
+            alert_other_id: 1,
+            collision_t: tc,
+            collision_other_id: 1,
+            delay_s: 0.5,
+            decel_mps2: 4.0,
+            t0: 0.0,
+            axis: (1.0, 0.0),
+        })
+    }
+
+    #[test]
+    fn braking_early_enough_avoids_the_collision() {
+        // Gap 45.5 m at 10 m/s closing: contact at 4.55 s. Braking from 1.0 s at 4 m/s² (after
+        // jerk) sheds the 10 m/s in ~2.6 s over ~13 m of the 35 m left.
+        let r = run(50.0, 0.5);
+        assert!((r.recorded_collision_t - 4.55).abs() < 0.01, "{r:?}");
+        assert!(r.avoided, "{r:?}");
+        assert!(r.min_gap_m > 15.0 && r.min_gap_m < 25.0, "{r:?}");
+        assert!(r.braking_speed_at_collision_mps < 15.5);
+        assert_eq!(r.min_gap_with, 1);
+    }
+
+    #[test]
+    fn braking_too_late_still_collides_later_and_slower() {
+        // Same closing, but the alert comes 0.7 s before contact.
+        // Same closing, but braking starts 0.75 s before contact: still hits, ~0.1 s later
+        // at ~7 m/s instead of 10.
+        let r = run(50.0, 3.3);
+        assert!(!r.avoided, "{r:?}");
+        let t = r.collision_t.unwrap();
+        assert!(
+            t > r.recorded_collision_t + 0.05 && t < r.recorded_collision_t + 0.5,
+            "{r:?}"
+        );
+        let v = r.impact_speed_mps.unwrap();
+        assert!(v > 5.5 && v < 8.5, "{r:?}");
+        assert_eq!(r.collision_with, Some(1));
+    }
+}

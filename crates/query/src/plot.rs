@@ -1,0 +1,369 @@
+//! The query plot (PNG or SVG by the file's extension): the MLCP score, the gap and the
+//! time-to-collision over time, stacked above a bird's-eye view of the trajectories on the lane
+//! grid in the ego's road frame ([`mlcp_features::road::RoadFrame`]: along the road × across it from the
+//! ego's lane, so a car in the next lane on a curve is drawn in the next lane; lane lines dashed
+//! at the lane width, boxes at the moment).
+
+use super::report::QueryReport;
+use super::timeline::TTC_HORIZON_S;
+use mlcp_plot::draw_legend;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use thiserror::Error;
+
+/// Why a plot could not be written.
+#[derive(Debug, Error)]
+pub enum PlotError {
+    #[error("--plot {}: the file name must end in .png or .svg", path.display())]
+    Extension { path: std::path::PathBuf },
+    #[error("--plot {}: {message}", path.display())]
+    Draw {
+        path: std::path::PathBuf,
+        message: String,
+    },
+}
+
+const SIZE: (u32, u32) = (1200, 1150);
+const FOCUS: RGBColor = RGBColor(200, 30, 30);
+const GREY: RGBColor = RGBColor(150, 150, 150);
+
+/// Writes the plot to `path` (`.png` or `.svg`).
+pub fn write_plot(report: &QueryReport, path: &Path) -> Result<(), PlotError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let res = match ext.as_deref() {
+        Some("png") => draw(BitMapBackend::new(path, SIZE).into_drawing_area(), report),
+        Some("svg") => draw(SVGBackend::new(path, SIZE).into_drawing_area(), report),
+        _ => {
+            return Err(PlotError::Extension {
+                path: path.to_path_buf(),
+            })
+        }
+    };
+    res.map_err(|message| PlotError::Draw {
+        path: path.to_path_buf(),
+        message,
+    })
+}
+
+type Res = Result<(), String>;
+
+/// Dark, distinct colours for the other actors (the focus actor is red, the ego black).
+const OTHERS: [RGBColor; 6] = [
+    RGBColor(31, 90, 180),
+    RGBColor(20, 140, 60),
+    RGBColor(130, 60, 170),
+    RGBColor(170, 110, 20),
+    RGBColor(0, 140, 150),
+    RGBColor(120, 120, 120),
+];
+
+fn color_of(rep: &QueryReport, id: u64, i: usize) -> RGBColor {
+    if Some(id) == rep.focus_id {
+        FOCUS
+    } else {
+        OTHERS[i % OTHERS.len()]
+    }
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rep: &QueryReport) -> Res {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let title = format!(
+        "{} — ego {}, t = {:.2} s{}",
+        rep.log,
+        rep.ego_id,
+        rep.moment.t,
+        rep.focus_id
+            .map(|f| format!(", actor {f} in red"))
+            .unwrap_or_default()
+    );
+    let root = root.titled(&title, ("sans-serif", 22)).map_err(e)?;
+    let (top, bottom) = root.split_vertically(620);
+    let panels = top.split_evenly((3, 1));
+    score_panel(&panels[0], rep)?;
+    series_panel(&panels[1], rep, "gap between boxes (m)", |r| Some(r.gap_m))?;
+    series_panel(&panels[2], rep, "time to collision (s, capped 10)", |r| {
+        Some(r.ttc_s.unwrap_or(TTC_HORIZON_S).min(TTC_HORIZON_S))
+    })?;
+    birds_eye(&bottom, rep)?;
+    root.present().map_err(e)
+}
+
+fn time_range(rep: &QueryReport) -> (f64, f64) {
+    let (a, b) = (rep.window.start_t, rep.window.end_t);
+    if b > a {
+        (a, b)
+    } else {
+        (a - 0.5, a + 0.5)
+    }
+}
+
+/// Vertical markers: the alert start (orange) and the collision (black).
+fn markers(rep: &QueryReport) -> Vec<(f64, RGBColor, &'static str)> {
+    let mut m = Vec::new();
+    if let Some(a) = &rep.alert {
+        m.push((a.start_t, RGBColor(230, 140, 0), "alert fired"));
+    }
+    if let Some(c) = &rep.collision {
+        m.push((c.t, BLACK, "collision"));
+    }
+    m
+}
+
+fn score_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, rep: &QueryReport) -> Res {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let (t0, t1) = time_range(rep);
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(28)
+        .y_label_area_size(60)
+        .build_cartesian_2d(t0..t1, 0f64..1.05)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("MLCP score")
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(e)?;
+    let thr = rep.threshold.min(1.0);
+    chart
+        .draw_series(DashedLineSeries::new(
+            [(t0, thr), (t1, thr)],
+            6,
+            4,
+            BLACK.stroke_width(1),
+        ))
+        .map_err(e)?
+        .label(format!("alert threshold {thr:.2}"))
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+    for (i, a) in rep.actors.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = a
+            .rows
+            .iter()
+            .filter_map(|r| r.score.map(|s| (r.t, s)))
+            .collect();
+        let c = color_of(rep, a.actor_id, i);
+        let w = if Some(a.actor_id) == rep.focus_id {
+            3
+        } else {
+            1
+        };
+        chart
+            .draw_series(LineSeries::new(pts.clone(), c.stroke_width(w)))
+            .map_err(e)?
+            .label(format!("actor {}", a.actor_id))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(w)));
+        chart
+            .draw_series(pts.into_iter().map(|p| Circle::new(p, 2, c.filled())))
+            .map_err(e)?;
+    }
+    for (t, c, what) in markers(rep) {
+        chart
+            .draw_series(LineSeries::new([(t, 0.0), (t, 1.05)], c.stroke_width(2)))
+            .map_err(e)?
+            .label(format!("{what} {t:.2} s"))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, None).map_err(e)
+}
+
+fn series_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    rep: &QueryReport,
+    label: &str,
+    f: impl Fn(&super::report::ActorRow) -> Option<f64>,
+) -> Res {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let (t0, t1) = time_range(rep);
+    let hi = rep
+        .actors
+        .iter()
+        .flat_map(|a| a.rows.iter().filter_map(&f))
+        .fold(1.0f64, f64::max)
+        .min(60.0);
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(28)
+        .y_label_area_size(60)
+        .build_cartesian_2d(t0..t1, 0f64..hi * 1.05)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(label)
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(e)?;
+    for (i, a) in rep.actors.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = a
+            .rows
+            .iter()
+            .filter_map(|r| f(r).map(|v| (r.t, v.min(hi))))
+            .collect();
+        let c = color_of(rep, a.actor_id, i);
+        let w = if Some(a.actor_id) == rep.focus_id {
+            3
+        } else {
+            1
+        };
+        chart
+            .draw_series(LineSeries::new(pts, c.stroke_width(w)))
+            .map_err(e)?;
+    }
+    for (t, c, _) in markers(rep) {
+        chart
+            .draw_series(LineSeries::new(
+                [(t, 0.0), (t, hi * 1.05)],
+                c.stroke_width(2),
+            ))
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// One actor's id, (s, d) path over the window, and box size.
+type Path2 = (u64, Vec<(f64, f64)>, (f64, f64));
+
+/// Everyone's (s, d) path over the window.
+fn paths(rep: &QueryReport) -> Vec<Path2> {
+    let mut out = vec![(
+        rep.ego_id,
+        rep.ego.rows.iter().map(|p| (p.s_m, p.d_m)).collect(),
+        (rep.ego.length_m, rep.ego.width_m),
+    )];
+    for a in &rep.actors {
+        out.push((
+            a.actor_id,
+            a.rows.iter().map(|p| (p.s_m, p.d_m)).collect(),
+            (a.length_m, a.width_m),
+        ));
+    }
+    out
+}
+
+fn birds_eye<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, rep: &QueryReport) -> Res {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let all = paths(rep);
+    let pts = all.iter().flat_map(|p| p.1.iter().copied());
+    let (s0, s1, d0, d1) = pts.fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, b, c, d), (s, y)| (a.min(s), b.max(s), c.min(y), d.max(y)),
+    );
+    if !s0.is_finite() {
+        return Ok(());
+    }
+    let w = rep.road.lane_width_m;
+    let (d0, d1) = (
+        (d0 / w).floor() * w - 0.5 * w,
+        (d1 / w).ceil() * w + 0.5 * w,
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            "bird's-eye view on the lane grid (dots every 1 s, boxes at the moment)",
+            ("sans-serif", 18),
+        )
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(60)
+        .build_cartesian_2d((s0 - 5.0)..(s1 + 5.0), d0..d1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("along the road (m)")
+        .y_desc("across the road (m, + = left; 0 = ego's lane at the start)")
+        .draw()
+        .map_err(e)?;
+    let mut k = (d0 / w).floor() as i64;
+    while (k as f64 + 0.5) * w <= d1 {
+        let y = (k as f64 + 0.5) * w;
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(s0 - 5.0, y), (s1 + 5.0, y)],
+                10,
+                8,
+                GREY.stroke_width(1),
+            ))
+            .map_err(e)?;
+        k += 1;
+    }
+    let t_m = rep.collision.as_ref().map(|c| c.t).unwrap_or(rep.moment.t);
+    let times: Vec<f64> = rep.ego.rows.iter().map(|r| r.t).collect();
+    for (i, (id, p, (len, wid))) in all.iter().enumerate() {
+        let c = if *id == rep.ego_id {
+            BLACK
+        } else {
+            color_of(rep, *id, i - 1)
+        };
+        let name = if *id == rep.ego_id {
+            "ego".to_string()
+        } else {
+            format!("actor {id}")
+        };
+        chart
+            .draw_series(LineSeries::new(p.iter().copied(), c.stroke_width(2)))
+            .map_err(e)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+        let rows_t: Vec<f64> = if *id == rep.ego_id {
+            times.clone()
+        } else {
+            rep.actors[i - 1].rows.iter().map(|r| r.t).collect()
+        };
+        let dots = p
+            .iter()
+            .zip(&rows_t)
+            .filter(|(_, t)| ((*t / 1.0).round() - *t / 1.0).abs() < 1e-6)
+            .map(|(q, _)| Circle::new(*q, 3, c.filled()));
+        chart.draw_series(dots).map_err(e)?;
+        if let Some(j) = (0..rows_t.len())
+            .min_by(|&a, &b| (rows_t[a] - t_m).abs().total_cmp(&(rows_t[b] - t_m).abs()))
+        {
+            let (s, d) = p[j];
+            chart
+                .draw_series([Rectangle::new(
+                    [
+                        (s - len / 2.0, d - wid / 2.0),
+                        (s + len / 2.0, d + wid / 2.0),
+                    ],
+                    c.stroke_width(2),
+                )])
+                .map_err(e)?;
+        }
+    }
+    let braking = rep
+        .counterfactuals
+        .as_ref()
+        .and_then(|c| c.braking.as_ref());
+    if let Some(b) = braking {
+        let pts: Vec<(f64, f64)> = b
+            .ego_path_road
+            .iter()
+            .map(|p| (p[1], p[2]))
+            .filter(|p| p.0 <= s1 + 5.0)
+            .collect();
+        chart
+            .draw_series(DashedLineSeries::new(
+                pts,
+                6,
+                4,
+                BLACK.mix(0.6).stroke_width(2),
+            ))
+            .map_err(e)?
+            .label("ego braking from the first alert (kinematic estimate)")
+            .legend(|(x, y)| {
+                PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.6).stroke_width(2))
+            });
+    }
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, None).map_err(e)
+}

@@ -1,0 +1,210 @@
+//! Collision detection from the frames: the first time two actors' oriented boxes overlap,
+//! checked on a fine time grid (≤ `step_s`, independent of the log's sample rate) between
+//! interpolated states and refined by bisection.
+
+use super::cursor::Cursor;
+use mlcp_frame::geom::Obb;
+use mlcp_frame::ActorTrack;
+
+/// Bisection stops when the contact time is known to this precision (s).
+const CONTACT_PRECISION_S: f64 = 1e-3;
+
+fn obb(tr: &ActorTrack, t: f64) -> Option<Obb> {
+    Some(tr.at(t)?.obb())
+}
+
+fn overlap_at(a: &ActorTrack, b: &ActorTrack, t: f64) -> bool {
+    match (obb(a, t), obb(b, t)) {
+        (Some(x), Some(y)) => x.overlaps(&y),
+        _ => false,
+    }
+}
+
+/// The largest speed (m/s) of the linearly interpolated motion: over all sample segments.
+fn max_segment_speed(tr: &ActorTrack) -> f64 {
+    (1..tr.len())
+        .map(|i| {
+            let dt = tr.t[i] - tr.t[i - 1];
+            let (dx, dy) = (tr.x[i] - tr.x[i - 1], tr.y[i] - tr.y[i - 1]);
+            (dx * dx + dy * dy).sqrt() / dt
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The first time (s) at which the boxes of `a` and `b` touch, or `None`. States are linearly
+/// interpolated between samples and checked at most `step_s` apart (plus both ends of the
+/// common time range); the first contact is then refined by bisection to 1 ms. Far apart, the
+/// check advances conservatively: by the time the gap between the boxes' circumscribed circles
+/// needs to close at the two actors' top speeds, so no contact is skipped. Two boxes whose
+/// overlap lasts less than `step_s` can be missed: at 0.05 s that takes a closing speed above
+/// ~90 m/s for cars.
+pub fn first_contact(a: &ActorTrack, b: &ActorTrack, step_s: f64) -> Option<f64> {
+    first_contact_from(a, b, step_s, f64::NEG_INFINITY)
+}
+
+/// [`first_contact`] at or after `from`.
+pub fn first_contact_from(a: &ActorTrack, b: &ActorTrack, step_s: f64, from: f64) -> Option<f64> {
+    let (a0, a1) = a.time_range();
+    let (b0, b1) = b.time_range();
+    let (lo, hi) = (a0.max(b0).max(from), a1.min(b1));
+    if hi < lo {
+        return None;
+    }
+    let closing = max_segment_speed(a) + max_segment_speed(b);
+    let (mut ca, mut cb) = (Cursor::new(*a), Cursor::new(*b));
+    let mut prev = lo;
+    let mut t = lo;
+    loop {
+        let (x, y) = (ca.pose(t)?.obb(), cb.pose(t)?.obb());
+        if x.overlaps(&y) {
+            return Some(if t == lo { lo } else { refine(a, b, prev, t) });
+        }
+        if t >= hi {
+            return None;
+        }
+        let (dx, dy) = (x.cx - y.cx, x.cy - y.cy);
+        let free = (dx * dx + dy * dy).sqrt() - x.radius() - y.radius();
+        let skip = if free > 0.0 && closing > 0.0 {
+            free / closing
+        } else {
+            0.0
+        };
+        prev = t;
+        t = (t + skip.max(step_s)).min(hi);
+    }
+}
+
+/// The recorded tracks of the `e`-th and `o`-th of `tracks` (the conditioned ones, which keep
+/// the recorded rows, ids and order), or `None` when they do not line up.
+pub fn recorded_pair<'r, 'a>(
+    raw: &'r [ActorTrack<'a>],
+    tracks: &[ActorTrack],
+    e: usize,
+    o: usize,
+) -> Option<(&'r ActorTrack<'a>, &'r ActorTrack<'a>)> {
+    let of = |i: usize| raw.get(i).filter(|r| r.actor_id == tracks[i].actor_id);
+    of(e).zip(of(o))
+}
+
+/// At most this many touches per pair are listed before the scan stops looking.
+const MAX_CONTACTS: usize = 100;
+
+/// Every touch of `a` and `b` in time order, up to and including the first that is a
+/// collision ([`super::contact::assess`]): after a contact or a track artefact the search goes
+/// on from the moment the boxes separate; with no further touch, a log that ends with the boxes
+/// close and closing adds an `ends_close` touch ([`super::contact::at_log_end`]). `raw`: the two
+/// vehicles' recorded tracks, for the smoothing-only test.
+pub fn contacts(
+    a: &ActorTrack,
+    b: &ActorTrack,
+    raw: Option<(&ActorTrack, &ActorTrack)>,
+    step_s: f64,
+    cfg: &super::contact::ContactConfig,
+) -> Vec<(f64, super::contact::ContactFigures)> {
+    let mut out = Vec::new();
+    let mut from = f64::NEG_INFINITY;
+    while out.len() < MAX_CONTACTS {
+        let Some(tc) = first_contact_from(a, b, step_s, from) else {
+            out.extend(super::contact::at_log_end(a, b, cfg).map(|(t, mut f)| {
+                f.raw_depth_m = raw.map(|(ra, rb)| {
+                    super::contact::recorded_depth(ra, rb, t - cfg.raw_margin_s, t)
+                });
+                (t, f)
+            }));
+            break;
+        };
+        let figs = super::contact::assess(a, b, tc, raw, cfg);
+        out.push((tc, figs));
+        if figs.is_collision() {
+            break;
+        }
+        from = tc + figs.overlap_s + step_s;
+    }
+    out
+}
+
+/// Bisection between a free time `lo` and a contact time `hi`.
+fn refine(a: &ActorTrack, b: &ActorTrack, mut lo: f64, mut hi: f64) -> f64 {
+    while hi - lo > CONTACT_PRECISION_S {
+        let mid = 0.5 * (lo + hi);
+        if overlap_at(a, b, mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mlcp_testkit::scripted::{frame, Script};
+
+    fn contact_at_rate(dt: f64) -> Option<f64> {
+        // Ego closes at 5 m/s on a stopped-ish leader 20 m ahead: gap 15.5 m -> contact at 3.1 s.
+        let f = frame(
+            &[
+                Script::new(0, 0.0, 0.0, 25.0),
+                Script::new(1, 20.0, 0.0, 20.0),
+            ],
+            dt,
+            8.0,
+        );
+        first_contact(&f.track(0).unwrap(), &f.track(1).unwrap(), 0.05)
+    }
+
+    #[test]
+    fn contact_time_is_independent_of_the_sample_rate() {
+        for dt in [0.01, 0.05, 0.1, 0.5, 1.0] {
+            let t = contact_at_rate(dt).unwrap();
+            assert!((t - 3.1).abs() < 2e-3, "dt {dt}: {t}");
+        }
+    }
+
+    #[test]
+    fn passing_in_the_next_lane_is_no_contact() {
+        let f = frame(
+            &[
+                Script::new(0, 0.0, 0.0, 30.0),
+                Script::new(1, 20.0, 3.5, 20.0),
+            ],
+            0.1,
+            8.0,
+        );
+        assert_eq!(
+            first_contact(&f.track(0).unwrap(), &f.track(1).unwrap(), 0.05),
+            None
+        );
+    }
+
+    #[test]
+    fn brief_crossing_between_samples_is_found() {
+        // At 1 Hz the other crosses the ego's path between two samples (a side impact that
+        // sampled states alone would miss: at t=2 it is 6 m right, at t=3 6 m left).
+        let mut a = Script::new(0, 0.0, 0.0, 0.0);
+        a.v0 = 0.0;
+        let mut b = Script::new(1, 0.0, -30.0, 0.0);
+        b.lane_change = Some((0.0, 5.0, 60.0));
+        let f = frame(&[a, b], 1.0, 5.0);
+        let t = first_contact(&f.track(0).unwrap(), &f.track(1).unwrap(), 0.05).unwrap();
+        assert!(t > 2.0 && t < 3.0, "{t}");
+    }
+
+    #[test]
+    fn disjoint_time_ranges_never_touch() {
+        let mut b = mlcp_frame::FrameBuilder::new().trusted();
+        for (id, t0) in [(0u64, 0.0), (1, 5.0)] {
+            for k in 0..20 {
+                let mut s = Script::new(id, 0.0, 0.0, 0.0).sample(0.0);
+                s.t = t0 + k as f64 * 0.1;
+                b.push_sample(s);
+            }
+        }
+        let f = b.finish().unwrap().0;
+        assert_eq!(
+            first_contact(&f.track(0).unwrap(), &f.track(1).unwrap(), 0.05),
+            None
+        );
+    }
+}
