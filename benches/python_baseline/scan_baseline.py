@@ -12,7 +12,7 @@ What it does, as `scan` does it for a log with an ego:
 2. per ego–other pair, resample both tracks every R = 0.2 s (numpy.interp, as `ActorTrack::at`
    interpolates), keep the steps where the other is within 100 m, and build every window of
    Y = 2 s (11 steps) ending at each step, with the 15 per-step features of
-   `src/features/step.rs` computed in the ego's frame (vectorised numpy over all windows);
+   `crates/features/src/step.rs` computed in the ego's frame (vectorised numpy over all windows);
 3. score them with a scikit-learn random forest of 100 trees, and merge runs above the threshold
    into alert events.
 
@@ -91,7 +91,7 @@ def resample(track: pl.DataFrame, grid: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def step_features(e: dict, o: dict) -> np.ndarray:
-    """The 15 per-step features of src/features/step.rs, in the ego's frame, for every step."""
+    """The 15 per-step features of crates/features/src/step.rs, in the ego's frame, for every step."""
     c, s = np.cos(e["yaw"]), np.sin(e["yaw"])
     dx, dy = o["x"] - e["x"], o["y"] - e["y"]
     rel_x, rel_y = c * dx + s * dy, -s * dx + c * dy

@@ -323,7 +323,7 @@ fn policy_scorer(args: &EvalArgs) -> anyhow::Result<PolicyScorer> {
         .scorer_with(
             loaded.model,
             lateral,
-            super::scan::accel_flag(args.ttc_accel, args.no_ttc_accel),
+            super::accel_flag(args.ttc_accel, args.no_ttc_accel),
             None,
         )
         .map_err(anyhow::Error::msg)?;

@@ -78,3 +78,12 @@ impl Outcome {
         }
     }
 }
+
+/// `--ttc-accel` / `--no-ttc-accel` (clap keeps them apart).
+pub fn accel_flag(on: bool, off: bool) -> mlcp_scan::or_ttc::AccelFlag {
+    match (on, off) {
+        (true, _) => Some(true),
+        (_, true) => Some(false),
+        _ => None,
+    }
+}

@@ -154,7 +154,7 @@ pub fn run(ctx: &Ctx, args: &QueryArgs) -> anyhow::Result<Outcome> {
         .scorer_with(
             load_model(args.model.as_ref())?,
             lateral,
-            super::scan::accel_flag(args.ttc_accel, args.no_ttc_accel),
+            super::accel_flag(args.ttc_accel, args.no_ttc_accel),
             args.threshold,
         )
         .map_err(anyhow::Error::msg)?;

@@ -12,7 +12,7 @@ use mlcp_frame::io::{write_csv_df, write_parquet_df};
 use mlcp_frame::TrajectoryFrame;
 use mlcp_ingest::ReadOptions;
 use mlcp_model::{ModelSource, MODEL_ENV};
-use mlcp_scan::config::{parse_class_list, parse_ego_size, ClassList, ScanConfig};
+use mlcp_scan::config::{parse_class_list, parse_ego_size, ClassList, PolicyConfig, ScanConfig};
 use mlcp_scan::or_ttc::horizon;
 use mlcp_scan::report::{
     events_frame_detailed, logs_frame_detailed, render_table, traces_frame, EventDetail,
@@ -54,37 +54,12 @@ pub struct ScanArgs {
     /// seconds at constant velocity) instead of an MLCP: the baseline.
     #[arg(long, value_name = "SECONDS", conflicts_with = "model")]
     pub ttc: Option<f64>,
-    /// Alert when the model (at its stored threshold, or --threshold) does or the
-    /// time-to-collision rule with this horizon does (the union of the two; the score is the model's, or 1 where the TTC
-    /// rule fires). Without it, the model's card decides: the bundled model's alert policy is
-    /// such a union (`mlcp-audit model show`).
-    #[arg(long, value_name = "SECONDS", conflicts_with = "ttc")]
-    pub or_ttc: Option<f64>,
     /// Alert with the model alone at its stored threshold (or --threshold), ignoring its card's
-    /// alert policy (the bundled model's is the model or the TTC rule).
-    #[arg(long, conflicts_with_all = ["ttc", "or_ttc"])]
+    /// alert policy (the bundled model's is the model or the TTC rule). The policy's internals
+    /// (the TTC rule's horizon in a union, its lateral cap and extrapolation, alert-start
+    /// refinement) are keys of the scan configuration's `[policy]` section.
+    #[arg(long, conflicts_with = "ttc")]
     pub model_only: bool,
-    /// The time-to-collision rule (with --ttc, --or-ttc, or in the card's alert policy)
-    /// extrapolates the other's motion across the ego's heading for at most this many seconds
-    /// of its horizon, not the whole horizon (a car drifting sideways within its lane then
-    /// raises no alert). It replaces the card's policy's own cap (the bundled model's is
-    /// 1.5 s); `inf`: no cap. Not with --model-only.
-    #[arg(long, value_name = "SECONDS", conflicts_with = "model_only")]
-    pub ttc_lateral: Option<f64>,
-    /// Before each alert run's first window on the R grid (0.2 s), score the windows ending
-    /// R/N, 2R/N, … earlier too and start the alert at the earliest that alerts, as a scan
-    /// every R/N would (default 2; 1: off, the grid alone; at most 10).
-    #[arg(long, value_name = "N")]
-    pub start_substeps: Option<u32>,
-    /// The time-to-collision rule (alone or in a union) extrapolates each vehicle's braking
-    /// along its path (a braking car slows to a stop; one speeding up keeps its speed), not
-    /// constant velocity.
-    /// The bundled card's alert policy does so already; `--no-ttc-accel` sets that aside.
-    #[arg(long, conflicts_with_all = ["model_only", "no_ttc_accel"])]
-    pub ttc_accel: bool,
-    /// The card's alert policy's TTC rule extrapolates at constant velocity.
-    #[arg(long, conflicts_with = "model_only")]
-    pub no_ttc_accel: bool,
     /// Output folder, or a prefix in storage (`s3://bucket/scans/today`).
     #[arg(long, value_name = "LOCATION", default_value = "reports/scan")]
     pub out: String,
@@ -115,8 +90,9 @@ pub struct ScanArgs {
     /// Fault-rule parameters (TOML; see configs/fault.toml for the keys and defaults).
     #[arg(long)]
     pub fault_config: Option<PathBuf>,
-    /// Scan settings (TOML; see configs/scan.toml): classes, track conditioning (smoother,
-    /// gap limit), contact-versus-collision thresholds, and the ego's `[vehicle]` geometry.
+    /// Scan settings (TOML; see configs/scan.toml): classes, the alert policy's internals
+    /// (`[policy]`), track conditioning (smoother, gap limit), contact-versus-collision
+    /// thresholds, and the ego's `[vehicle]` geometry.
     #[arg(long)]
     pub scan_config: Option<PathBuf>,
     /// The ego's bounding box, LENGTH,WIDTH in metres (e.g. 4.8,1.9): overrides the log's and
@@ -137,8 +113,32 @@ pub(super) struct ScorerChoice {
     card: serde_json::Value,
 }
 
-pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
-    let lateral = Policy::check_ttc_lateral(args.ttc_lateral).map_err(anyhow::Error::msg)?;
+/// The scan configuration `--scan-config` names, or the defaults.
+pub(super) fn scan_config(args: &ScanArgs) -> anyhow::Result<ScanConfig> {
+    Ok(match &args.scan_config {
+        Some(p) => ScanConfig::load(p)?,
+        None => ScanConfig::default(),
+    })
+}
+
+pub(super) fn choose_scorer(
+    args: &ScanArgs,
+    policy: &PolicyConfig,
+) -> anyhow::Result<ScorerChoice> {
+    if args.model_only && policy.overrides_the_card() {
+        anyhow::bail!(
+            "--model-only with the scan configuration's [policy] or_ttc_s, ttc_lateral_s or \
+             ttc_accel: the model alone has no TTC rule; drop --model-only or those keys"
+        );
+    }
+    if args.ttc.is_some() && policy.or_ttc_s.is_some() {
+        anyhow::bail!(
+            "--ttc with the scan configuration's [policy] or_ttc_s: the TTC rule alone is not a \
+             union with the model; drop one of them"
+        );
+    }
+    let lateral = Policy::check_ttc_lateral(policy.ttc_lateral_s).map_err(anyhow::Error::msg)?;
+    let ttc_accel = policy.ttc_accel.unwrap_or(false);
     if let Some(ttc_s) = args.ttc {
         let ttc_s = horizon("--ttc", ttc_s).map_err(anyhow::Error::msg)?;
         if let Some(p) = args.threshold {
@@ -153,13 +153,13 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
         if let Some(l) = lateral_s {
             card["ttc_lateral_s"] = serde_json::json!(l);
         }
-        if args.ttc_accel {
+        if ttc_accel {
             card["ttc_accel"] = serde_json::json!(true);
         }
         let rule = TtcRule {
             ttc_s,
             lateral_s,
-            accel: args.ttc_accel,
+            accel: ttc_accel,
             ..TtcRule::default()
         };
         return Ok(ScorerChoice {
@@ -168,12 +168,13 @@ pub(super) fn choose_scorer(args: &ScanArgs) -> anyhow::Result<ScorerChoice> {
             card,
         });
     }
-    let policy = Policy::from_flags(args.model_only, args.or_ttc).map_err(anyhow::Error::msg)?;
+    let chosen =
+        Policy::from_flags(args.model_only, policy.or_ttc_s).map_err(anyhow::Error::msg)?;
     model_scorer(
         args.model.as_deref(),
-        policy,
+        chosen,
         lateral,
-        accel_flag(args.ttc_accel, args.no_ttc_accel),
+        policy.ttc_accel,
         args.threshold,
     )
 }
@@ -218,15 +219,6 @@ fn model_scorer(
         model: Some((source.label(), loaded.sha256)),
         card,
     })
-}
-
-/// `--ttc-accel` / `--no-ttc-accel` (clap keeps them apart).
-pub(super) fn accel_flag(on: bool, off: bool) -> mlcp_scan::or_ttc::AccelFlag {
-    match (on, off) {
-        (true, _) => Some(true),
-        (_, true) => Some(false),
-        _ => None,
-    }
 }
 
 /// Stack of each scan worker thread.
@@ -390,15 +382,15 @@ pub(super) fn scan_file(
     }
 }
 
-pub(super) fn settings(args: &ScanArgs, fault: &FaultConfig) -> anyhow::Result<ScanSettings> {
+pub(super) fn settings(
+    args: &ScanArgs,
+    file: &ScanConfig,
+    fault: &FaultConfig,
+) -> anyhow::Result<ScanSettings> {
     let mut s = ScanSettings {
         threshold: args.threshold,
         ego: args.ego.map(EgoChoice::Actor).unwrap_or_default(),
         ..ScanSettings::default()
-    };
-    let file = match &args.scan_config {
-        Some(p) => ScanConfig::load(p)?,
-        None => ScanConfig::default(),
     };
     file.apply(&mut s);
     if let Some((l, w)) = args.ego_size {
@@ -408,13 +400,10 @@ pub(super) fn settings(args: &ScanArgs, fault: &FaultConfig) -> anyhow::Result<S
     if let Some(c) = &args.classes {
         s.classes = c.0.clone();
     }
-    if let Some(n) = args.start_substeps {
-        s.start_substeps = n;
-    }
     s.proximity.lane_width_m = fault.lane_width_m.or_default();
     s.proximity.lane_width_auto = fault.lane_width_m.is_auto();
     s.validate()
-        .map_err(|e| anyhow::anyhow!("{e} (check --threshold and --start-substeps)"))?;
+        .map_err(|e| anyhow::anyhow!("{e} (check --threshold and the scan configuration)"))?;
     Ok(s)
 }
 
@@ -427,8 +416,9 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
         Some(p) => FaultConfig::load(p)?,
         None => FaultConfig::default(),
     };
-    let settings = settings(args, &fault)?;
-    let choice = choose_scorer(args)?;
+    let config = scan_config(args)?;
+    let settings = settings(args, &config, &fault)?;
+    let choice = choose_scorer(args, &config.policy)?;
     let scorer = choice.scorer.as_ref();
     let opts = ReadOptions {
         ego_topic: args.ego_topic.clone(),

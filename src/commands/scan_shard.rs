@@ -15,12 +15,13 @@
 //! each exactly once, and the manifest is rewritten with one line per input.
 
 use super::scan::{
-    blank_row, choose_scorer, classified, scan_file, settings, summary_json, RunStats, ScanArgs,
-    Totals, ENDS_AT_CONTACT, WORKER_STACK_BYTES,
+    blank_row, choose_scorer, classified, scan_config, scan_file, settings, summary_json, RunStats,
+    ScanArgs, Totals, ENDS_AT_CONTACT, WORKER_STACK_BYTES,
 };
 use super::{Ctx, Outcome};
 use anyhow::Context;
 use mlcp_ingest::ReadOptions;
+use mlcp_scan::config::PolicyConfig;
 use mlcp_scan::report::{events_frame_detailed, logs_frame_detailed, traces_frame};
 use mlcp_storage::input::{list_inputs, Input, Kind};
 use mlcp_storage::manifest::{latest, Entry, Journal};
@@ -91,13 +92,14 @@ struct Ids {
 
 fn ids(
     args: &ScanArgs,
+    policy: &PolicyConfig,
     model: &Option<(String, String)>,
     scan: &impl serde::Serialize,
     fault: &impl serde::Serialize,
 ) -> Ids {
-    // The union with the TTC rule (`--or-ttc`) is another scorer than the model alone, and
-    // `--model-only` another than the card's alert policy (which the model's bytes hold).
-    let model = match (model, args.ttc, args.or_ttc) {
+    // The union with the TTC rule (`[policy] or_ttc_s`) is another scorer than the model alone,
+    // and `--model-only` another than the card's alert policy (which the model's bytes hold).
+    let model = match (model, args.ttc, policy.or_ttc_s) {
         (Some((_, sha)), _, Some(t)) => format!("sha256:{sha}|ttc:{t}"),
         (Some((_, sha)), _, None) if args.model_only => format!("sha256:{sha}|model-only"),
         (Some((_, sha)), _, None) => format!("sha256:{sha}"),
@@ -112,12 +114,12 @@ fn ids(
         "ego_topic": args.ego_topic,
         "objects_topic": args.objects_topic,
     });
-    // Only when given, so that manifests written before the flag keep their settings id.
-    if let Some(l) = args.ttc_lateral {
+    // Only when given, so that manifests written without them keep their settings id.
+    if let Some(l) = policy.ttc_lateral_s {
         // As text: JSON has no infinity (`inf` is no cap).
         key["ttc_lateral"] = serde_json::json!(l.to_string());
     }
-    if let Some(a) = super::scan::accel_flag(args.ttc_accel, args.no_ttc_accel) {
+    if let Some(a) = policy.ttc_accel {
         key["ttc_accel"] = serde_json::json!(a);
     }
     let settings = format!(
@@ -133,9 +135,10 @@ pub fn run(ctx: &Ctx, args: &ScanArgs, shard: Shard) -> anyhow::Result<Outcome> 
         Some(p) => mlcp_fault::FaultConfig::load(p)?,
         None => mlcp_fault::FaultConfig::default(),
     };
-    let settings = settings(args, &fault)?;
-    let choice = choose_scorer(args)?;
-    let ids = ids(args, &choice.model, &settings, &fault);
+    let config = scan_config(args)?;
+    let settings = settings(args, &config, &fault)?;
+    let choice = choose_scorer(args, &config.policy)?;
+    let ids = ids(args, &config.policy, &choice.model, &settings, &fault);
     let out = OutDir::parse(&args.out)?;
     let part = shard.part_name();
     let mut seen = HashSet::new();

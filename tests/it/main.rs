@@ -43,3 +43,4 @@ mod sql_cli;
 mod storage_s3;
 mod sumo_corpus;
 mod train_cli;
+mod validation_checksums;

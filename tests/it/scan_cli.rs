@@ -178,7 +178,9 @@ fn bad_options_fail_with_a_message_naming_them() {
         stderr(&o)
     );
     for n in ["0", "11"] {
-        let o = w.run(&["scan", "cut.csv", "--ttc", "2.5", "--start-substeps", n]);
+        let config = w.write("sub.toml", format!("[policy]\nstart_substeps = {n}\n"));
+        let config = config.to_str().unwrap();
+        let o = w.run(&["scan", "cut.csv", "--ttc", "2.5", "--scan-config", config]);
         assert_eq!(o.status.code(), Some(1));
         assert!(
             stderr(&o).contains(&format!("`start_substeps` = {n}")),

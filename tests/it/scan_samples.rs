@@ -108,6 +108,13 @@ fn scan_events(w: &Workdir, dir: &Path, out: &str, extra: &[&str]) -> String {
     std::fs::read_to_string(w.path(&format!("{out}/events.csv"))).unwrap()
 }
 
+/// A scan configuration in `w` with `policy` as its `[policy]` section; its path.
+fn policy_config(w: &Workdir, name: &str, policy: &str) -> String {
+    w.write(&format!("{name}.toml"), format!("[policy]\n{policy}\n"))
+        .display()
+        .to_string()
+}
+
 /// The alert rows of an `events.csv`.
 fn alerts_of(events: &str) -> Vec<HashMap<String, String>> {
     rows(events)
@@ -186,7 +193,8 @@ fn or_ttc_alerts_the_union_of_the_model_and_the_ttc_rule() {
             })
             .collect::<Vec<_>>()
     };
-    let union = scan("u", &["--or-ttc", "2.5"]);
+    let or_ttc = policy_config(&w, "or-ttc", "or_ttc_s = 2.5");
+    let union = scan("u", &["--scan-config", &or_ttc]);
     let model = scan("m", &["--model-only"]);
     let ttc = scan("t", &["--ttc", "2.5"]);
     assert!(!union.is_empty());
@@ -209,21 +217,34 @@ fn or_ttc_alerts_the_union_of_the_model_and_the_ttc_rule() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(w.path("u/summary.json")).unwrap()).unwrap();
     assert_eq!(summary["model_card"]["kind"], "or_ttc");
-    // `--or-ttc S` does not take the card's lateral cap.
+    // `or_ttc_s = S` does not take the card's lateral cap.
     assert!(
         summary["scorer"].as_str().unwrap().ends_with("|ttc<2.5s"),
         "{summary}"
     );
-    let bad = w.run(&["scan", csv.to_str().unwrap(), "--or-ttc=-1"]);
+    let bad = policy_config(&w, "bad", "or_ttc_s = -1");
+    let bad = w.run(&["scan", csv.to_str().unwrap(), "--scan-config", &bad]);
     assert_eq!(bad.status.code(), Some(1), "{}", stderr(&bad));
-    assert!(stderr(&bad).contains("--or-ttc -1"), "{}", stderr(&bad));
-    let both = w.run(&["scan", csv.to_str().unwrap(), "--or-ttc", "2", "--ttc", "2"]);
-    assert_eq!(both.status.code(), Some(2), "{}", stderr(&both));
+    assert!(
+        stderr(&bad).contains("bad.toml") && stderr(&bad).contains("policy.or_ttc_s"),
+        "{}",
+        stderr(&bad)
+    );
+    let both = w.run(&[
+        "scan",
+        csv.to_str().unwrap(),
+        "--scan-config",
+        &or_ttc,
+        "--ttc",
+        "2",
+    ]);
+    assert_eq!(both.status.code(), Some(1), "{}", stderr(&both));
+    assert!(stderr(&both).contains("or_ttc_s"), "{}", stderr(&both));
 }
 
 /// Without flags, `scan` alerts with the bundled card's alert policy: the same events as the
-/// union written out (`--or-ttc S --threshold P` with the card's S and P), which are not the
-/// model alone's. `--model-only` goes with neither `--or-ttc` nor `--ttc`.
+/// union written out (`[policy] or_ttc_s = S` and `--threshold P` with the card's S and P),
+/// which are not the model alone's. `--model-only` goes with neither `or_ttc_s` nor `--ttc`.
 #[test]
 fn the_default_scan_alerts_with_the_card_s_alert_policy() {
     let csv = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs/csv");
@@ -258,29 +279,30 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
             .ends_with(&format!(",lat{lateral}s,accel")),
         "{summary}"
     );
-    // The card's policy written out as flags: `--or-ttc S --threshold P`, with the lateral cap
-    // and the accelerations when asked for.
+    // The card's policy written out: `[policy] or_ttc_s = S` and `--threshold P`, with the
+    // lateral cap and the accelerations when asked for.
     let written_out = |out: &str, lateral: Option<f64>, accel: bool| {
-        let (s, p, l) = (
-            ttc_s.to_string(),
-            p.to_string(),
-            lateral.map(|l| l.to_string()),
-        );
-        let mut args = vec!["--or-ttc", &s, "--threshold", &p];
-        if let Some(l) = &l {
-            args.extend(["--ttc-lateral", l]);
+        let mut keys = format!("or_ttc_s = {ttc_s:?}\nttc_accel = {accel}");
+        if let Some(l) = lateral {
+            keys.push_str(&format!("\nttc_lateral_s = {l:?}"));
         }
-        if accel {
-            args.push("--ttc-accel");
-        }
-        scan_events(&w, &csv, out, &args)
+        let config = policy_config(&w, out, &keys);
+        let p = p.to_string();
+        scan_events(
+            &w,
+            &csv,
+            out,
+            &["--scan-config", &config, "--threshold", &p],
+        )
     };
     assert_eq!(default, written_out("u", Some(lateral), true));
-    // `--no-ttc-accel` sets the card's accelerations aside: the union written out without.
-    let constant = scan_events(&w, &csv, "c", &["--no-ttc-accel"]);
+    // `ttc_accel = false` sets the card's accelerations aside: the union written out without.
+    let config = policy_config(&w, "c", "ttc_accel = false");
+    let constant = scan_events(&w, &csv, "c", &["--scan-config", &config]);
     assert_eq!(constant, written_out("cw", Some(lateral), false));
-    // `--ttc-lateral inf` lifts the stored cap: the union written out without one.
-    let uncapped = scan_events(&w, &csv, "i", &["--ttc-lateral", "inf"]);
+    // `ttc_lateral_s = inf` lifts the stored cap: the union written out without one.
+    let config = policy_config(&w, "i", "ttc_lateral_s = inf");
+    let uncapped = scan_events(&w, &csv, "i", &["--scan-config", &config]);
     assert_eq!(uncapped, written_out("v", None, true));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(w.path("i/summary.json")).unwrap()).unwrap();
@@ -316,11 +338,13 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
     let o = w.run(&["scan", csv.to_str().unwrap(), "--threshold", "1"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("silence it"), "{}", stderr(&o));
-    for bad in [["--or-ttc", "2"], ["--ttc", "2"]] {
+    let or_ttc = policy_config(&w, "or-ttc", "or_ttc_s = 2");
+    let cases: [([&str; 2], i32); 2] = [(["--scan-config", &or_ttc], 1), (["--ttc", "2"], 2)];
+    for (bad, code) in cases {
         let mut args = vec!["scan", csv.to_str().unwrap(), "--model-only"];
         args.extend_from_slice(&bad);
         let o = w.run(&args);
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert_eq!(o.status.code(), Some(code), "{}", stderr(&o));
     }
 }
 
@@ -328,7 +352,7 @@ fn the_default_scan_alerts_with_the_card_s_alert_policy() {
 /// column, pinned to `tests/data/sample_events_ttc.csv`: speed work on the scan (road-frame
 /// searches, conditioning, contact tests) must not change a single figure. Regenerate the file
 /// only for a deliberate change of the method, and say why in the commit. The grid-only scan
-/// (`--start-substeps 1`, the grid alone) is pinned to `sample_events_ttc_grid.csv`,
+/// (`[policy] start_substeps = 1`, the grid alone) is pinned to `sample_events_ttc_grid.csv`,
 /// the file as it was before alert starts were refined: the refinement moves only alert starts
 /// (and the leads they give), so every other figure is the same in both.
 #[test]
@@ -336,10 +360,12 @@ fn sample_log_events_with_the_ttc_rule_are_pinned() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let samples = root.join("sample_logs");
     let prefix = format!("{}/", samples.display());
+    let grid = Workdir::new();
+    let grid = policy_config(&grid, "grid", "start_substeps = 1");
     for (got, file) in [
         (ttc_events_csv().to_string(), "sample_events_ttc.csv"),
         (
-            ttc_events_with(&["--start-substeps", "1"]),
+            ttc_events_with(&["--scan-config", &grid]),
             "sample_events_ttc_grid.csv",
         ),
     ] {
@@ -353,18 +379,19 @@ fn sample_log_events_with_the_ttc_rule_are_pinned() {
     }
 }
 
-/// `--ttc-lateral S` caps how long the TTC rule extrapolates lateral motion: on the sample logs
-/// the capped rule still alerts every collision at least 1 s ahead, the summary records the
-/// cap, and bad values (or `--model-only`, which has no TTC rule) are refused.
+/// `[policy] ttc_lateral_s = S` caps how long the TTC rule extrapolates lateral motion: on the
+/// sample logs the capped rule still alerts every collision at least 1 s ahead, the summary
+/// records the cap, and bad values (or `--model-only`, which has no TTC rule) are refused.
 #[test]
 fn a_lateral_cap_keeps_the_sample_collisions_and_is_checked() {
     let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs");
     let w = Workdir::new();
+    let capped = policy_config(&w, "capped", "ttc_lateral_s = 1.5");
     let events = rows(&scan_events(
         &w,
         &samples,
         "l",
-        &["--ttc", "2.5", "--ttc-lateral", "1.5"],
+        &["--ttc", "2.5", "--scan-config", &capped],
     ));
     let collisions: Vec<_> = events.iter().filter(|e| e["kind"] == "collision").collect();
     assert_eq!(collisions.len(), 6, "{events:?}");
@@ -377,13 +404,15 @@ fn a_lateral_cap_keeps_the_sample_collisions_and_is_checked() {
     assert_eq!(summary["model_card"]["ttc_lateral_s"].as_f64(), Some(1.5));
     assert_eq!(summary["scorer"], "ttc<2.5s,lat1.5s");
     let dir = samples.to_str().unwrap();
-    let bad = w.run(&["scan", dir, "--ttc-lateral=-1"]);
+    let bad = policy_config(&w, "bad", "ttc_lateral_s = -1");
+    let bad = w.run(&["scan", dir, "--scan-config", &bad]);
     assert_eq!(bad.status.code(), Some(1), "{}", stderr(&bad));
     assert!(
-        stderr(&bad).contains("--ttc-lateral -1"),
+        stderr(&bad).contains("policy.ttc_lateral_s"),
         "{}",
         stderr(&bad)
     );
-    let o = w.run(&["scan", dir, "--model-only", "--ttc-lateral", "1"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = w.run(&["scan", dir, "--model-only", "--scan-config", &capped]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--model-only"), "{}", stderr(&o));
 }

@@ -527,7 +527,7 @@ mod tests {
 # Default configuration of `mlcp-audit generate` (the values built into the binary).
 # Weights, smoothing and path counts are the paper's (a = 3, 2, 2, 1; alpha = 0.8;
 # 210 positive / 770 negative paths); the other values are ours where the paper gives none
-# (see the deviations list in src/ce/mod.rs). Regenerate with
+# (see the deviations list in crates/ce/src/lib.rs). Regenerate with
 #   cargo test --lib ce::config::tests::write_default_config -- --ignored
 ";
 

@@ -30,14 +30,14 @@ pub fn plot_pair(
     let png = dir.join("pair_on_grid.png");
     let svg = dir.join("pair_on_grid.svg");
     draw_pair(
-        BitMapBackend::new(&png, (1400, 420)).into_drawing_area(),
+        mlcp_plot::bitmap(&png, (1400, 420)).into_drawing_area(),
         road,
         vanilla,
         perturbed,
     )
     .map_err(|m| plot_err(&png, m))?;
     draw_pair(
-        SVGBackend::new(&svg, (1400, 420)).into_drawing_area(),
+        mlcp_plot::svg(&svg, (1400, 420)).into_drawing_area(),
         road,
         vanilla,
         perturbed,
@@ -151,12 +151,12 @@ pub fn plot_gamma(dir: &Path, batches: &[(u64, Vec<f64>)]) -> Result<(), OutputE
     let png = dir.join("gamma_per_iteration.png");
     let svg = dir.join("gamma_per_iteration.svg");
     draw_gamma(
-        BitMapBackend::new(&png, (1000, 600)).into_drawing_area(),
+        mlcp_plot::bitmap(&png, (1000, 600)).into_drawing_area(),
         batches,
     )
     .map_err(|m| plot_err(&png, m))?;
     draw_gamma(
-        SVGBackend::new(&svg, (1000, 600)).into_drawing_area(),
+        mlcp_plot::svg(&svg, (1000, 600)).into_drawing_area(),
         batches,
     )
     .map_err(|m| plot_err(&svg, m))?;

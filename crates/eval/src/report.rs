@@ -127,20 +127,18 @@ pub fn plot_lead_time(points: &[LeadPoint], stem: &Path) -> Result<(), EvalError
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     draw(
-        BitMapBackend::new(&png, (960, 600)).into_drawing_area(),
+        mlcp_plot::bitmap(&png, (960, 600)).into_drawing_area(),
         points,
     )
     .map_err(|what| EvalError::Plot {
         path: png.clone(),
         what,
     })?;
-    draw(
-        SVGBackend::new(&svg, (960, 600)).into_drawing_area(),
-        points,
-    )
-    .map_err(|what| EvalError::Plot {
-        path: svg.clone(),
-        what,
+    draw(mlcp_plot::svg(&svg, (960, 600)).into_drawing_area(), points).map_err(|what| {
+        EvalError::Plot {
+            path: svg.clone(),
+            what,
+        }
     })?;
     Ok(())
 }

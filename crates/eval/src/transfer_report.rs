@@ -209,13 +209,13 @@ pub fn curve_csv(points: &[CurvePoint]) -> String {
 pub fn plot_curve(t: &Transfer, stem: &Path) -> Result<(), EvalError> {
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    draw(BitMapBackend::new(&png, (960, 640)).into_drawing_area(), t).map_err(|what| {
+    draw(mlcp_plot::bitmap(&png, (960, 640)).into_drawing_area(), t).map_err(|what| {
         EvalError::Plot {
             path: png.clone(),
             what,
         }
     })?;
-    draw(SVGBackend::new(&svg, (960, 640)).into_drawing_area(), t).map_err(|what| {
+    draw(mlcp_plot::svg(&svg, (960, 640)).into_drawing_area(), t).map_err(|what| {
         EvalError::Plot {
             path: svg.clone(),
             what,

@@ -35,8 +35,8 @@ pub fn write_plot(report: &QueryReport, path: &Path) -> Result<(), PlotError> {
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     let res = match ext.as_deref() {
-        Some("png") => draw(BitMapBackend::new(path, SIZE).into_drawing_area(), report),
-        Some("svg") => draw(SVGBackend::new(path, SIZE).into_drawing_area(), report),
+        Some("png") => draw(mlcp_plot::bitmap(path, SIZE).into_drawing_area(), report),
+        Some("svg") => draw(mlcp_plot::svg(path, SIZE).into_drawing_area(), report),
         _ => {
             return Err(PlotError::Extension {
                 path: path.to_path_buf(),

@@ -45,11 +45,11 @@ pub fn render<C: Chart>(chart: &C, dir: &Path, stem: &str) -> Result<(), ReportE
         message,
     };
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let root = mlcp_plot::bitmap(&png, size).into_drawing_area();
         chart.draw(&root).map_err(|m| fail(&png, m))?;
         root.present().map_err(|e| fail(&png, err(e)))?;
     }
-    let root = SVGBackend::new(&svg, size).into_drawing_area();
+    let root = mlcp_plot::svg(&svg, size).into_drawing_area();
     chart.draw(&root).map_err(|m| fail(&svg, m))?;
     root.present().map_err(|e| fail(&svg, err(e)))?;
     Ok(())

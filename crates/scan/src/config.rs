@@ -1,6 +1,6 @@
 //! The scan configuration file (`--scan-config`, `configs/scan.toml`): which classes are
-//! scanned, how alert starts are refined, track conditioning, contact versus collision, and the ego's geometry. Every key is
-//! optional; the defaults are the built-in ones.
+//! scanned, the alert policy's internals (`[policy]`), track conditioning, contact versus
+//! collision, and the ego's geometry. Every key is optional; the defaults are the built-in ones.
 
 use super::contact::ContactConfig;
 use super::ScanSettings;
@@ -16,8 +16,7 @@ use thiserror::Error;
 pub struct ScanConfig {
     /// Classes of the other actors that are scanned.
     pub classes: Vec<ObjectClass>,
-    /// [`ScanSettings::start_substeps`] (`--start-substeps` overrides it).
-    pub start_substeps: u32,
+    pub policy: PolicyConfig,
     pub conditioning: ConditionConfig,
     pub contact: ContactConfig,
     /// The ego's box and the pose's reference point.
@@ -28,11 +27,47 @@ impl Default for ScanConfig {
     fn default() -> Self {
         ScanConfig {
             classes: ObjectClass::VEHICLES.to_vec(),
-            start_substeps: ScanSettings::default().start_substeps,
+            policy: PolicyConfig::default(),
             conditioning: ConditionConfig::default(),
             contact: ContactConfig::default(),
             vehicle: VehicleGeometry::default(),
         }
+    }
+}
+
+/// The alert policy's internals (`[policy]`): how the model and the time-to-collision rule
+/// combine and how alert starts are refined. Unset keys keep the model card's own policy.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PolicyConfig {
+    /// Alert where the model does or the TTC rule with this horizon (s) does, instead of the
+    /// card's policy.
+    pub or_ttc_s: Option<f64>,
+    /// The TTC rule extrapolates the other's motion across the ego's heading for at most this
+    /// many seconds of its horizon (`inf`: no cap), instead of the card's policy's cap.
+    pub ttc_lateral_s: Option<f64>,
+    /// The TTC rule extrapolates braking (`true`) or constant velocity (`false`), instead of
+    /// what the card's policy does.
+    pub ttc_accel: Option<bool>,
+    /// [`ScanSettings::start_substeps`].
+    pub start_substeps: u32,
+}
+
+impl Default for PolicyConfig {
+    fn default() -> Self {
+        PolicyConfig {
+            or_ttc_s: None,
+            ttc_lateral_s: None,
+            ttc_accel: None,
+            start_substeps: ScanSettings::default().start_substeps,
+        }
+    }
+}
+
+impl PolicyConfig {
+    /// Whether any key changes the card's alert policy (not only alert starts).
+    pub fn overrides_the_card(&self) -> bool {
+        self.or_ttc_s.is_some() || self.ttc_lateral_s.is_some() || self.ttc_accel.is_some()
     }
 }
 
@@ -69,6 +104,29 @@ impl ScanConfig {
             path: path.to_path_buf(),
             source: Box::new(e),
         })?;
+        let policy = [
+            ("policy.or_ttc_s", c.policy.or_ttc_s, "finite and positive"),
+            (
+                "policy.ttc_lateral_s",
+                c.policy.ttc_lateral_s,
+                "zero or positive (inf: no cap)",
+            ),
+        ];
+        for (field, value, requirement) in policy {
+            let ok = match (field, value) {
+                (_, None) => true,
+                ("policy.or_ttc_s", Some(v)) => v.is_finite() && v > 0.0,
+                (_, Some(v)) => v >= 0.0,
+            };
+            if !ok {
+                return Err(ScanConfigError::Invalid {
+                    path: path.to_path_buf(),
+                    field,
+                    value: value.unwrap_or(f64::NAN),
+                    requirement,
+                });
+            }
+        }
         let mut s = ScanSettings::default();
         c.apply(&mut s);
         if let Err(super::ScanError::BadSetting {
@@ -90,7 +148,7 @@ impl ScanConfig {
     /// Puts the file's settings into `s`.
     pub fn apply(&self, s: &mut ScanSettings) {
         s.classes = self.classes.clone();
-        s.start_substeps = self.start_substeps;
+        s.start_substeps = self.policy.start_substeps;
         s.conditioning = ConditionConfig {
             ego: self.vehicle,
             ..self.conditioning
@@ -189,11 +247,34 @@ mod tests {
         std::fs::write(&p, "[conditioning]\nmax_gap_s = -1\n").unwrap();
         let e = ScanConfig::load(&p).unwrap_err().to_string();
         assert!(e.contains("scan.toml") && e.contains("max_gap_s"), "{e}");
-        std::fs::write(&p, "start_substeps = 4\n").unwrap();
+        std::fs::write(&p, "[policy]\nstart_substeps = 4\n").unwrap();
         let mut s = ScanSettings::default();
-        ScanConfig::load(&p).unwrap().apply(&mut s);
+        let c = ScanConfig::load(&p).unwrap();
+        c.apply(&mut s);
         assert_eq!(s.start_substeps, 4);
-        std::fs::write(&p, "start_substeps = 0\n").unwrap();
+        assert!(!c.policy.overrides_the_card());
+        std::fs::write(
+            &p,
+            "[policy]\nor_ttc_s = 2.5\nttc_lateral_s = inf\nttc_accel = false\n",
+        )
+        .unwrap();
+        let c = ScanConfig::load(&p).unwrap().policy;
+        assert_eq!(c.or_ttc_s, Some(2.5));
+        assert_eq!(c.ttc_lateral_s, Some(f64::INFINITY));
+        assert_eq!(c.ttc_accel, Some(false));
+        assert!(c.overrides_the_card());
+        for bad in ["or_ttc_s = 0", "or_ttc_s = inf", "ttc_lateral_s = -1"] {
+            std::fs::write(&p, format!("[policy]\n{bad}\n")).unwrap();
+            let e = ScanConfig::load(&p).unwrap_err().to_string();
+            assert!(
+                e.contains("scan.toml") && e.contains("policy."),
+                "{bad}: {e}"
+            );
+        }
+        std::fs::write(&p, "start_substeps = 4\n").unwrap();
+        let e = ScanConfig::load(&p).unwrap_err().to_string();
+        assert!(e.contains("start_substeps"), "a key outside [policy]: {e}");
+        std::fs::write(&p, "[policy]\nstart_substeps = 0\n").unwrap();
         let e = ScanConfig::load(&p).unwrap_err().to_string();
         assert!(
             e.contains("scan.toml") && e.contains("start_substeps"),
