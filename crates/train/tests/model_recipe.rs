@@ -10,7 +10,10 @@ use mlcp_sim::BehaviourSpace;
 use mlcp_train::recipe::{family_sample_hash, REBUILD_COMMAND, SAMPLE_PER_FAMILY};
 
 fn card() -> serde_json::Value {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/models/default.card.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/default.card.json"
+    );
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
@@ -21,7 +24,7 @@ fn card_names_the_rebuild_script_and_its_generation_command() {
     assert_eq!(r["rebuild"], REBUILD_COMMAND);
     let script = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/scripts/rebuild_model.sh"
+        "/../../scripts/rebuild_model.sh"
     ))
     .unwrap();
     let generate = r["generate"].as_str().unwrap();
