@@ -5,7 +5,7 @@ Usage: scripts/transfer_seeds.py LABEL=PATTERN [LABEL=PATTERN ...]
 
 PATTERN names one model's runs with `{s}` for the seed (0-3), e.g.
 reports/trial/sl3-s{s} (the outputs of your own runs): it reads PATTERN-val/ (the main corpus's validation
-part) and PATTERN-extra/ (validation/sumo-extra), each a `transfer.csv` + `transfer_curve.csv`,
+part) and PATTERN-extra/ (validation/sumo-holdouts/extra), each a `transfer.csv` + `transfer_curve.csv`,
 and the model's card at DIR/cards/NAME.card.json. Prints one Markdown row per label: the
 conformal thresholds' range, the in-simulation held-out F1 at the majority vote, the extra
 corpus at the model's own threshold, the best recall >= 1 s of the threshold sweep with no false

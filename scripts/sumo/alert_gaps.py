@@ -12,7 +12,7 @@ code) the smallest gap between the ego and the alerted vehicle from the alert's 
 came within `--near` m of the vehicle they named (unscripted near misses) and how many did not.
 It changes nothing and chooses nothing; the false-alert target is still counted over all alerts.
 
-    mlcp-audit scan validation/sumo-ordinary-fresh5/reported --out /tmp/ord
+    mlcp-audit scan validation/sumo-holdouts/ordinary-fresh5/reported --out /tmp/ord
     python3 scripts/sumo/alert_gaps.py /tmp/ord/events.csv [--after 2.5] [--near 1.0]
 
 Needs the corpus's venv (`pip install -r scripts/sumo/requirements.txt`) for `mcap_ros2`. Run it
@@ -21,8 +21,7 @@ It reads the corpus's own bags: times are log times from the first message (the 
 each header stamp equal to its log time), the ego's id and size come from the
 `mlcp_audit.ego` metadata record, and no object shares the ego's id. The gaps are the true
 distances between the boxes at the 10 Hz samples; `scan`'s `min_gap_m` is the same distance
-on its conditioned tracks every 0.05 s (before stop 30 it was a separating-axis lower bound that
-read short when the boxes were offset both along and across).
+on its conditioned tracks every 0.05 s.
 """
 
 import argparse

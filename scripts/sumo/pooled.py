@@ -10,8 +10,7 @@ Used to score candidates on the spent sets pooled as validation data (docs/valid
 
 e.g. `pooled.py scan def` (the card's policy), `pooled.py scan u0.45 --threshold 0.45`, then
 `pooled.py score def u0.45`. A NAME `gate:MODEL:GATE:TTC` scores, from three earlier scans, the
-model's alerts only where the GATE scan alerts too, or the TTC scan's (the gates tried in stop
-30). Counting follows `eval --experiment transfer`: a collision is alerted >= 1 s ahead when an
+model's alerts only where the GATE scan alerts too, or the TTC scan's. Counting follows `eval --experiment transfer`: a collision is alerted >= 1 s ahead when an
 alert of its pair starts >= 1 s before the truth's contact; a near-miss log is alerted when any
 alert is in it; ordinary traffic counts alert runs. Truth (contact time, pair, lane-change
 start) is the corpus's own `truth.csv`.
@@ -28,22 +27,22 @@ OUT = os.path.join(ROOT, "target", "pooled")
 BIN = os.path.join(ROOT, "target", "release", "mlcp-audit")
 # (corpus, split, folder scanned): the collision sets, then the ordinary ones.
 COLLISIONS = [
-    ("sumo-extra", "validation", "validation"),
+    ("sumo-holdouts/extra", "validation", "validation"),
     ("sumo", "reported", "reported/mcap"),
     ("sumo", "validation", "validation/mcap"),
-    ("sumo-fresh", "reported", "reported"),
-    ("sumo-fresh2", "reported", "reported"),
-    ("sumo-fresh3", "reported", "reported"),
-    ("sumo-fresh4", "reported", "reported"),
-    ("sumo-fresh5", "reported", "reported"),
+    ("sumo-holdouts/fresh", "reported", "reported"),
+    ("sumo-holdouts/fresh2", "reported", "reported"),
+    ("sumo-holdouts/fresh3", "reported", "reported"),
+    ("sumo-holdouts/fresh4", "reported", "reported"),
+    ("sumo-holdouts/fresh5", "reported", "reported"),
 ]
 ORDINARY = [
     ("sumo-ordinary", "validation", "validation"),
     ("sumo-ordinary", "reported", "reported"),
-    ("sumo-ordinary-fresh2", "reported", "reported"),
-    ("sumo-ordinary-fresh3", "reported", "reported"),
-    ("sumo-ordinary-fresh4", "reported", "reported"),
-    ("sumo-ordinary-fresh5", "reported", "reported"),
+    ("sumo-holdouts/ordinary-fresh2", "reported", "reported"),
+    ("sumo-holdouts/ordinary-fresh3", "reported", "reported"),
+    ("sumo-holdouts/ordinary-fresh4", "reported", "reported"),
+    ("sumo-holdouts/ordinary-fresh5", "reported", "reported"),
 ]
 
 
@@ -52,7 +51,12 @@ def tag(corpus, split):
 
 
 def present(sets):
-    return [s for s in sets if os.path.isdir(os.path.join(ROOT, "validation", s[0], s[2]))]
+    here = [s for s in sets if os.path.isdir(os.path.join(ROOT, "validation", s[0], s[2]))]
+    absent = sorted({s[0] for s in sets} - {s[0] for s in here})
+    if absent:
+        print(f"not on this machine (rebuild with scripts/sumo/rebuild.sh): {', '.join(absent)}",
+              file=sys.stderr)
+    return here
 
 
 def scan(name, flags):

@@ -2,9 +2,10 @@
 //! with its own oriented-box check) through the real binary: `scan` reads every log in both
 //! formats, finds every truth collision at the truth's contact time (± 0.1 s) for the truth's
 //! pair and no collision elsewhere, and the CSV and MCAP copies of a log give the same events.
-//! The same holds for the extra validation corpus (`validation/sumo-extra/`, MCAP only) and the
-//! fresh collision hold-outs (`validation/sumo-fresh/` and `sumo-fresh2/` to `sumo-fresh6/`,
-//! MCAP only, every log reported).
+//! The spent hold-out sets (`validation/sumo-holdouts/`: `extra`, `fresh` … `fresh6` and the
+//! ordinary-traffic ones) keep only their truth and checksums in git, which is checked on every
+//! run; once rebuilt (`scripts/sumo/rebuild.sh NAME`), the ignored tests here check their logs
+//! the same way.
 //! `eval --experiment transfer` runs on the validation part and writes its reports.
 
 use crate::common;
@@ -19,6 +20,16 @@ type Row = HashMap<String, String>;
 const MAIN: &str = "validation/sumo";
 /// The long ordinary-traffic corpus (truth and checksums committed, logs rebuilt with SUMO).
 const ORDINARY: &str = "validation/sumo-ordinary";
+/// The spent collision hold-out sets in `validation/sumo-holdouts/`, with the split of their logs.
+const COLLISION_HOLD_OUTS: [(&str, &str); 7] = [
+    ("extra", "validation"),
+    ("fresh", "reported"),
+    ("fresh2", "reported"),
+    ("fresh3", "reported"),
+    ("fresh4", "reported"),
+    ("fresh5", "reported"),
+    ("fresh6", "reported"),
+];
 
 fn corpus_at(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
@@ -116,94 +127,57 @@ fn scan_reads_the_corpus_and_finds_collisions_at_the_truth_contact_time() {
     assert!(checked >= 100, "{checked} collisions checked");
 }
 
-/// A corpus whose every log is in one split (`split`): at least `min_logs` of them, and at
-/// least 50 collisions found at the truth's contact time.
-fn one_split_corpus_matches_truth(name: &str, split: &str, min_logs: usize, why: &str) {
-    let truth = truth_of(name);
-    assert!(truth.len() >= min_logs, "{name} has {} logs", truth.len());
-    assert!(truth.iter().all(|t| t["split"] == split), "{why}");
-    let checked = collisions_match_truth(name);
-    assert!(checked >= 50, "{checked} collisions checked");
+/// The spent collision hold-out sets (`validation/sumo-holdouts/NAME`, seeds in
+/// `scripts/sumo/rebuild.sh`): each one's truth and checksums are committed, every log of the
+/// truth is listed in its `SHA256SUMS`, and each set is in one split.
+#[test]
+fn the_collision_hold_outs_truth_and_checksums_are_committed() {
+    for (name, split) in COLLISION_HOLD_OUTS {
+        let dir = format!("validation/sumo-holdouts/{name}");
+        let truth = truth_of(&dir);
+        assert!(truth.len() >= 100, "{dir} has {} logs", truth.len());
+        assert!(
+            truth.iter().all(|t| t["split"] == *split),
+            "{dir}: every log in {split}"
+        );
+        let collisions = truth.iter().filter(|t| t["kind"] == "collision").count();
+        assert!(collisions >= 50, "{dir}: {collisions} collisions");
+        let sums = std::fs::read_to_string(corpus_at(&dir).join("SHA256SUMS")).unwrap();
+        let listed: BTreeSet<&str> = sums
+            .lines()
+            .filter_map(|l| l.split_whitespace().nth(1))
+            .collect();
+        assert_eq!(listed.len(), truth.len(), "{dir}");
+        for t in &truth {
+            assert!(
+                listed.contains(t["mcap"].as_str()),
+                "{dir}: {} has no checksum",
+                t["mcap"]
+            );
+        }
+    }
 }
 
+/// The rebuilt collision hold-outs (`scripts/sumo/rebuild.sh`, about 5 min a set with SUMO
+/// installed) read and match their truth as the main corpus does: every collision for the
+/// truth's pair within 0.1 s of its contact time, none elsewhere. Sets not rebuilt are named
+/// in the failure.
 #[test]
-fn the_extra_validation_corpus_reads_and_matches_its_truth() {
-    one_split_corpus_matches_truth(
-        "validation/sumo-extra",
-        "validation",
-        60,
-        "the extra corpus is for choosing only: every log in the validation split",
-    );
-}
-
-#[test]
-fn the_fresh_collision_hold_out_reads_and_matches_its_truth() {
-    one_split_corpus_matches_truth(
-        "validation/sumo-fresh",
-        "reported",
-        100,
-        "a hold-out: every log in the reported split",
-    );
-}
-
-/// The second fresh collision hold-out (`validation/sumo-fresh2/`, seed 43, built
-/// after its use was declared, to test the bundled model's alert policy once).
-#[test]
-fn the_second_fresh_collision_hold_out_reads_and_matches_its_truth() {
-    one_split_corpus_matches_truth(
-        "validation/sumo-fresh2",
-        "reported",
-        100,
-        "a hold-out: every log in the reported split",
-    );
-}
-
-/// The third fresh collision hold-out (`validation/sumo-fresh3/`, seed 53, built
-/// after its use was declared, to test `--ttc-lateral 1.5` once).
-#[test]
-fn the_third_fresh_collision_hold_out_reads_and_matches_its_truth() {
-    one_split_corpus_matches_truth(
-        "validation/sumo-fresh3",
-        "reported",
-        100,
-        "a hold-out: every log in the reported split",
-    );
-}
-
-/// The fourth fresh collision hold-out (`validation/sumo-fresh4/`, seed 61, built
-/// after its use was declared, to test alert starts between grid points once).
-#[test]
-fn the_fourth_fresh_collision_hold_out_reads_and_matches_its_truth() {
-    one_split_corpus_matches_truth(
-        "validation/sumo-fresh4",
-        "reported",
-        100,
-        "a hold-out: every log in the reported split",
-    );
-}
-
-/// The fifth fresh collision hold-out (`validation/sumo-fresh5/`, seed 71, built
-/// after its use was declared, to test the TTC rule's accelerations once).
-#[test]
-fn the_fifth_fresh_collision_hold_out_reads_and_matches_its_truth() {
-    one_split_corpus_matches_truth(
-        "validation/sumo-fresh5",
-        "reported",
-        100,
-        "a hold-out: every log in the reported split",
-    );
-}
-
-/// The sixth fresh collision hold-out (`validation/sumo-fresh6/`, seed 79, built
-/// after its use was declared, to test the union's model threshold 0.45 once).
-#[test]
-fn the_sixth_fresh_collision_hold_out_reads_and_matches_its_truth() {
-    one_split_corpus_matches_truth(
-        "validation/sumo-fresh6",
-        "reported",
-        100,
-        "a hold-out: every log in the reported split",
-    );
+#[ignore = "needs the hold-out logs rebuilt with SUMO: scripts/sumo/rebuild.sh"]
+fn the_rebuilt_collision_hold_outs_read_and_match_their_truth() {
+    let missing: Vec<&str> = COLLISION_HOLD_OUTS
+        .iter()
+        .map(|(name, _)| *name)
+        .filter(|name| {
+            let dir = corpus_at(&format!("validation/sumo-holdouts/{name}"));
+            !(dir.join("reported").is_dir() || dir.join("validation").is_dir())
+        })
+        .collect();
+    assert!(missing.is_empty(), "not rebuilt: {missing:?}");
+    for (name, _) in COLLISION_HOLD_OUTS {
+        let checked = collisions_match_truth(&format!("validation/sumo-holdouts/{name}"));
+        assert!(checked >= 50, "{name}: {checked} collisions checked");
+    }
 }
 
 #[test]
@@ -343,76 +317,29 @@ fn the_ordinary_corpus_truth_and_checksums_are_committed() {
     ordinary_truth_is_committed(ORDINARY, &[("validation", 180), ("reported", 180)]);
 }
 
-/// The fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh/`, built by
-/// `build_corpus.py --seed 37 --ordinary-only 180 --all-reported --mcap-only` on 2026-12-21
-/// and not scored by any model yet): 180 logs, three hours, all in the reported split.
+/// The spent ordinary-traffic hold-out sets (`validation/sumo-holdouts/ordinary-fresh` …
+/// `ordinary-fresh6`, seeds in `scripts/sumo/rebuild.sh`): 180 logs each, three hours, all in
+/// the reported split; truth and checksums committed, logs rebuilt on demand.
 #[test]
-fn the_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
-    ordinary_truth_is_committed(
-        "validation/sumo-ordinary-fresh",
-        &[("reported", 180), ("validation", 0)],
-    );
-}
-
-/// The second fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh2/`, built by
-/// `build_corpus.py --seed 47 --ordinary-only 180 --all-reported --mcap-only`, for
-/// the alert policy's test): 180 logs, three hours, all in the reported split.
-#[test]
-fn the_second_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
-    ordinary_truth_is_committed(
-        "validation/sumo-ordinary-fresh2",
-        &[("reported", 180), ("validation", 0)],
-    );
-}
-
-/// The third fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh3/`, built by
-/// `build_corpus.py --seed 59 --ordinary-only 180 --all-reported --mcap-only`, for
-/// the test of `--ttc-lateral 1.5`): 180 logs, three hours, all in the reported split.
-#[test]
-fn the_third_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
-    ordinary_truth_is_committed(
-        "validation/sumo-ordinary-fresh3",
-        &[("reported", 180), ("validation", 0)],
-    );
-}
-
-/// The fourth fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh4/`, built by
-/// `build_corpus.py --seed 67 --ordinary-only 180 --all-reported --mcap-only`, for
-/// the test of alert starts between grid points): 180 logs, three hours, all reported.
-#[test]
-fn the_fourth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
-    ordinary_truth_is_committed(
-        "validation/sumo-ordinary-fresh4",
-        &[("reported", 180), ("validation", 0)],
-    );
-}
-
-/// The fifth fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh5/`, built by
-/// `build_corpus.py --seed 73 --ordinary-only 180 --all-reported --mcap-only`, for
-/// the test of the TTC rule's accelerations): 180 logs, three hours, all reported.
-#[test]
-fn the_fifth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
-    ordinary_truth_is_committed(
-        "validation/sumo-ordinary-fresh5",
-        &[("reported", 180), ("validation", 0)],
-    );
-}
-
-/// The sixth fresh hold-out of ordinary traffic (`validation/sumo-ordinary-fresh6/`, built by
-/// `build_corpus.py --seed 83 --ordinary-only 180 --all-reported --mcap-only`, for
-/// the test of the union's model threshold 0.45): 180 logs, three hours, all reported.
-#[test]
-fn the_sixth_fresh_ordinary_hold_out_truth_and_checksums_are_committed() {
-    ordinary_truth_is_committed(
-        "validation/sumo-ordinary-fresh6",
-        &[("reported", 180), ("validation", 0)],
-    );
+fn the_ordinary_hold_outs_truth_and_checksums_are_committed() {
+    for name in [
+        "ordinary-fresh",
+        "ordinary-fresh2",
+        "ordinary-fresh3",
+        "ordinary-fresh4",
+        "ordinary-fresh5",
+        "ordinary-fresh6",
+    ] {
+        ordinary_truth_is_committed(
+            &format!("validation/sumo-holdouts/{name}"),
+            &[("reported", 180), ("validation", 0)],
+        );
+    }
 }
 
 /// The rebuilt logs of the ordinary corpus are the committed ones (SHA-256) and hold no
-/// collision (one log's end is read as a contact; see the body). Needs the logs (`python scripts/sumo/build_corpus.py --out
-/// validation/sumo-ordinary --seed 31 --ordinary-only 360 --mcap-only`, about 12 minutes with
-/// SUMO installed): run with `cargo nextest run --run-ignored only sumo_corpus`.
+/// collision (one log's end is read as a contact; see the body). Needs the logs (`scripts/sumo/rebuild.sh sumo-ordinary`, about
+/// 12 minutes with SUMO installed): run with `cargo nextest run --run-ignored only sumo_corpus`.
 #[test]
 #[ignore = "needs validation/sumo-ordinary's logs, rebuilt with SUMO (not committed, 40 MB)"]
 fn the_rebuilt_ordinary_corpus_matches_its_checksums_and_has_no_collision() {

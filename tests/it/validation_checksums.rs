@@ -48,8 +48,22 @@ fn sha256_hex(bytes: &[u8]) -> String {
 #[test]
 fn every_committed_log_matches_its_corpus_checksums() {
     let files = committed();
-    let corpora: BTreeSet<&str> = files.iter().filter_map(|f| f.split('/').nth(1)).collect();
+    // A corpus is a folder with a committed SHA256SUMS (validation/NAME or
+    // validation/sumo-holdouts/NAME); every committed file of validation/ belongs to one.
+    let corpora: BTreeSet<&str> = files
+        .iter()
+        .filter_map(|f| f.strip_suffix("/SHA256SUMS"))
+        .filter_map(|d| d.strip_prefix("validation/"))
+        .collect();
     assert!(corpora.len() >= 2, "corpora: {corpora:?}");
+    for f in &files {
+        assert!(
+            corpora
+                .iter()
+                .any(|c| f.starts_with(&format!("validation/{c}/"))),
+            "{f} is in no corpus folder with a SHA256SUMS"
+        );
+    }
     let mut hashed = 0;
     for corpus in &corpora {
         let dir = root().join("validation").join(corpus);
