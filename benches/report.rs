@@ -1,5 +1,5 @@
 //! Benchmark of `mlcp-audit report` over a synthetic scan of 10,000 logs, built at run time with
-//! the scan's own table writers (logs.csv, events.parquet, traces.parquet, summary.json; seeded):
+//! the scan's own table writers (logs.csv, logs.parquet, events.parquet, traces.parquet, summary.json; seeded):
 //! loading, the numbers alone, and the whole report (plots, HTML, Markdown, JSON).
 //!
 //! `cargo bench --bench report`. With `REPORT_BENCH_SCAN_DIR=DIR` the synthetic scan is also
@@ -124,6 +124,7 @@ fn write_scan(dir: &Path) {
             });
             events.push(LogEvent {
                 log: log.clone(),
+                log_start_ns: Some(1_798_156_800_000_000_000 + i as i64 * 600_000_000_000),
                 event: ev.clone(),
             });
             details.push(EventDetail {
@@ -148,6 +149,7 @@ fn write_scan(dir: &Path) {
             n_collisions: evs.len() as u64 - n_alerts,
             n_contacts: 0,
             n_gaps: None,
+            start_time_ns: Some(1_798_156_800_000_000_000 + i as i64 * 600_000_000_000),
         });
         driven.push((!failed).then_some(600.0));
     }
@@ -155,6 +157,7 @@ fn write_scan(dir: &Path) {
     write_parquet_df(&events, &dir.join("events.parquet")).unwrap();
     let logs = logs_frame_detailed(&rows, Some(&driven)).unwrap();
     write_csv_df(&logs, &dir.join("logs.csv")).unwrap();
+    write_parquet_df(&logs, &dir.join("logs.parquet")).unwrap();
     write_parquet_df(&traces_frame(&traces).unwrap(), &dir.join("traces.parquet")).unwrap();
     let summary = serde_json::json!({
         "scorer": "mlcp:default", "threshold": 0.86,

@@ -31,6 +31,7 @@ fn fleet_scan(dir: &Path) {
             let fault = if i % 3 == 0 { Party::Ego } else { Party::Other };
             events.push(LogEvent {
                 log: log.clone(),
+                log_start_ns: Some(1_798_156_800_000_000_000 + i as i64 * 600_000_000_000),
                 event: Event {
                     ego_id: 0,
                     other_id: 1 + k as u64,
@@ -67,6 +68,7 @@ fn fleet_scan(dir: &Path) {
             n_collisions: u64::from(i % 7 == 0),
             n_contacts: 0,
             n_gaps: None,
+            start_time_ns: Some(1_798_156_800_000_000_000 + i as i64 * 600_000_000_000),
         });
     }
     write_parquet_df(
@@ -74,7 +76,9 @@ fn fleet_scan(dir: &Path) {
         &dir.join("events.parquet"),
     )
     .expect("write events");
-    write_csv_df(&logs_frame(&logs).expect("logs"), &dir.join("logs.csv")).expect("write logs");
+    let logs = logs_frame(&logs).expect("logs");
+    write_csv_df(&logs, &dir.join("logs.csv")).expect("write logs");
+    write_parquet_df(&logs, &dir.join("logs.parquet")).expect("write logs");
 }
 
 const QUERIES: [(&str, &str); 3] = [

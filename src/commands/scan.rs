@@ -253,6 +253,7 @@ type Numbered = (Vec<LogEvent>, Vec<EventDetail>, Vec<EventTrace>);
 /// trace, read from the frame while it is still in memory.
 fn log_events(
     name: &str,
+    start_ns: Option<i64>,
     frame: &TrajectoryFrame,
     scan: LogScan,
     scorer: &dyn WindowScorer,
@@ -317,6 +318,7 @@ fn log_events(
         });
         events.push(LogEvent {
             log: name.to_string(),
+            log_start_ns: start_ns,
             event,
         });
         details.push(EventDetail {
@@ -344,6 +346,18 @@ pub(super) fn scan_file(
         }
     };
     row.format = log.meta.format.to_string();
+    row.start_time_ns = log.meta.start_time_ns;
+    if let Some(id) = log
+        .frame
+        .actor_ids()
+        .into_iter()
+        .find(|&id| id > i64::MAX as u64)
+    {
+        log::warn!(
+            "{name}: actor id {id} is above 2^63 - 1: the outputs write it as the signed 64-bit integer with the same bits ({})",
+            mlcp_scan::report::id_i64(id)
+        );
+    }
     // The frames are dropped at the end of this function: only events are kept. Everything
     // below (events, severity, traces) reads the conditioned frame.
     let conditioned = match condition_frame(&log.frame, &settings.conditioning) {
@@ -365,8 +379,14 @@ pub(super) fn scan_file(
             row.n_contacts = s.n_contacts() as u64;
             row.n_gaps = Some(s.n_gaps as u64);
             let driven_s = Some(s.driven_s);
-            let (events, details, traces) =
-                log_events(&name, &conditioned.frame, s, scorer, settings);
+            let (events, details, traces) = log_events(
+                &name,
+                row.start_time_ns,
+                &conditioned.frame,
+                s,
+                scorer,
+                settings,
+            );
             FileResult {
                 row,
                 driven_s,
@@ -537,11 +557,11 @@ fn write_outputs(
         .with_context(|| format!("writing {}", out.join("events.csv").display()))?;
     write_parquet_df(&ev, &out.join("events.parquet"))
         .with_context(|| format!("writing {}", out.join("events.parquet").display()))?;
-    write_csv_df(
-        &logs_frame_detailed(rows, Some(tables.driven_s))?,
-        &out.join("logs.csv"),
-    )
-    .with_context(|| format!("writing {}", out.join("logs.csv").display()))?;
+    let logs = logs_frame_detailed(rows, Some(tables.driven_s))?;
+    write_csv_df(&logs, &out.join("logs.csv"))
+        .with_context(|| format!("writing {}", out.join("logs.csv").display()))?;
+    write_parquet_df(&logs, &out.join("logs.parquet"))
+        .with_context(|| format!("writing {}", out.join("logs.parquet").display()))?;
     write_parquet_df(&traces_frame(tables.traces)?, &out.join("traces.parquet"))
         .with_context(|| format!("writing {}", out.join("traces.parquet").display()))?;
     let totals = Totals::of_structs(events, rows, tables.driven_s);
@@ -622,6 +642,7 @@ pub(super) fn summary_json(
 ) -> serde_json::Value {
     let timing = choice.scorer.timing();
     serde_json::json!({
+        "schema_version": mlcp_scan::report::SCHEMA_VERSION,
         "logs": { "files": t.files, "ok": t.ok, "error": t.error, "skipped": t.skipped },
         "events": {
             "alerts": t.alerts,
@@ -668,6 +689,7 @@ pub(super) fn blank_row(log: &str, status: &str, error: String) -> LogRow {
         n_collisions: 0,
         n_contacts: 0,
         n_gaps: None,
+        start_time_ns: None,
     }
 }
 

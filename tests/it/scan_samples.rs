@@ -416,3 +416,113 @@ fn a_lateral_cap_keeps_the_sample_collisions_and_is_checked() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("--model-only"), "{}", stderr(&o));
 }
+
+/// Every absolute time in the outputs is the log's start (as `inspect --json` reads it from
+/// the MCAP file) plus the event's relative seconds; formats without a start (CSV, highD) leave
+/// it null. `logs.parquet` holds the same rows as `logs.csv`, with typed timestamps, and
+/// `summary.json` names the schema version.
+#[test]
+fn outputs_carry_each_logs_wall_clock_time() {
+    use polars::prelude::*;
+    let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs");
+    let w = Workdir::new();
+    let o = w.run(&[
+        "-q",
+        "scan",
+        samples.to_str().unwrap(),
+        "--ttc",
+        "2.5",
+        "--out",
+        "out",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let parquet = |name: &str| {
+        ParquetReader::new(std::fs::File::open(w.path(&format!("out/{name}"))).unwrap())
+            .finish()
+            .unwrap()
+    };
+    let ns = |df: &DataFrame, c: &str| -> Vec<Option<i64>> {
+        let col = df.column(c).unwrap();
+        assert_eq!(
+            col.dtype(),
+            &DataType::Datetime(TimeUnit::Nanoseconds, Some(TimeZone::UTC)),
+            "{c}"
+        );
+        col.cast(&DataType::Int64)
+            .unwrap()
+            .i64()
+            .unwrap()
+            .iter()
+            .collect()
+    };
+    let strs = |df: &DataFrame, c: &str| -> Vec<String> {
+        df.column(c)
+            .unwrap()
+            .str()
+            .unwrap()
+            .iter()
+            .map(|s| s.unwrap_or_default().to_string())
+            .collect()
+    };
+    // The start of each MCAP log, from `inspect --json`.
+    let start_of = |log: &str| -> i64 {
+        let o = w.run(&["inspect", "--json", log]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v.pointer("/0/meta/start_time_ns")
+            .or_else(|| v.pointer("/meta/start_time_ns"))
+            .and_then(|x| x.as_i64())
+            .unwrap_or_else(|| panic!("no start_time_ns in {v}"))
+    };
+    let logs = parquet("logs.parquet");
+    let logs_csv = rows(&std::fs::read_to_string(w.path("out/logs.csv")).unwrap());
+    assert_eq!(logs.height(), logs_csv.len());
+    let (names, formats, starts) = (
+        strs(&logs, "log"),
+        strs(&logs, "format"),
+        ns(&logs, "start_time"),
+    );
+    let mut start = HashMap::new();
+    let mut n_mcap = 0;
+    for i in 0..logs.height() {
+        if formats[i] == "mcap" {
+            let want = start_of(&names[i]);
+            assert_eq!(starts[i], Some(want), "{}", names[i]);
+            start.insert(names[i].clone(), want);
+            n_mcap += 1;
+            // The CSV writes the same instant as RFC 3339 UTC.
+            let text = &logs_csv[i]["start_time"];
+            assert!(text.ends_with('Z') && text.len() == 30, "{text}");
+        } else {
+            assert_eq!(starts[i], None, "{}: {} has no start", names[i], formats[i]);
+            assert_eq!(logs_csv[i]["start_time"], "");
+        }
+    }
+    assert!(n_mcap >= 2, "{n_mcap} MCAP sample logs");
+    let events = parquet("events.parquet");
+    assert_eq!(events.column("ego_id").unwrap().dtype(), &DataType::Int64);
+    let logs_of = strs(&events, "log");
+    let rel =
+        |c: &str| -> Vec<Option<f64>> { events.column(c).unwrap().f64().unwrap().iter().collect() };
+    let mut checked = 0;
+    for (abs, rel_c) in [
+        ("start_time", "start_t"),
+        ("end_time", "end_t"),
+        ("collision_time", "collision_t"),
+    ] {
+        for ((log, a), r) in logs_of.iter().zip(ns(&events, abs)).zip(rel(rel_c)) {
+            match (start.get(log), r) {
+                (Some(s), Some(r)) => {
+                    assert_eq!(a, Some(s + (r * 1e9).round() as i64), "{log} {abs}");
+                    checked += 1;
+                }
+                _ => assert_eq!(a, None, "{log} {abs}"),
+            }
+        }
+    }
+    assert!(checked >= 6, "{checked} absolute times checked");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(w.path("out/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["schema_version"], 2);
+}

@@ -162,6 +162,27 @@ impl Cols<'_> {
         Ok(ca.iter().map(|v| v.filter(|x| x.is_finite())).collect())
     }
 
+    /// Actor ids: `Int64` (schema version 2: an id above `i64::MAX` is written with the same 64
+    /// bits, so it reads negative and is turned back here), `UInt64` (older scans), or as
+    /// [`Cols::u64s`] for text.
+    pub fn ids(&self, name: &str, required: bool) -> Result<Vec<Option<u64>>, ReportError> {
+        let Some(c) = self.column(name, required)? else {
+            return Ok(vec![None; self.df.height()]);
+        };
+        match c.dtype() {
+            DataType::UInt64 => {
+                let ca = c.u64().map_err(|e| table_err(self.path, e))?;
+                Ok(ca.iter().collect())
+            }
+            d if d.is_integer() => {
+                let c = self.cast(c, &DataType::Int64)?;
+                let ca = c.i64().map_err(|e| table_err(self.path, e))?;
+                Ok(ca.iter().map(|v| v.map(|x| x as u64)).collect())
+            }
+            _ => self.u64s(name, required),
+        }
+    }
+
     /// Non-negative integers (through `f64s`, so text and any numeric type work).
     pub fn u64s(&self, name: &str, required: bool) -> Result<Vec<Option<u64>>, ReportError> {
         let v = self.f64s(name, required)?;
@@ -301,8 +322,8 @@ fn read_events(dir: &Path, scan: usize) -> Result<Vec<EventRec>, ReportError> {
     };
     let log = c.strs("log", true)?;
     let number = c.u64s("event", false)?;
-    let ego = c.u64s("ego_id", true)?;
-    let other = c.u64s("other_id", true)?;
+    let ego = c.ids("ego_id", true)?;
+    let other = c.ids("other_id", true)?;
     let kind = c.strs("kind", true)?;
     let f = |n: &str, req: bool| c.f64s(n, req);
     let (start, end, peak) = (

@@ -24,13 +24,50 @@ pub struct LogRow {
     pub n_contacts: u64,
     /// Gaps that split a track ([`mlcp_features::condition`]); `None` when the log was not scanned.
     pub n_gaps: Option<u64>,
+    /// Absolute time of the log's `t = 0` (ns since the Unix epoch, UTC), when its format
+    /// records one (MCAP); `None` for tables, highD and CommonRoad.
+    pub start_time_ns: Option<i64>,
 }
 
 /// An event with the log it came from.
 #[derive(Clone, Debug)]
 pub struct LogEvent {
     pub log: String,
+    /// The log's [`LogRow::start_time_ns`]: the event's absolute times are this plus its
+    /// relative seconds.
+    pub log_start_ns: Option<i64>,
     pub event: Event,
+}
+
+/// Version of the scan's output tables (`events`, `logs`, `traces`), written to `summary.json`
+/// as `schema_version`; `docs/formats.md`, "Scan outputs", lists the columns of each version.
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// The type of every absolute time in the outputs: nanoseconds since the Unix epoch, UTC.
+pub fn timestamp_type() -> DataType {
+    DataType::Datetime(TimeUnit::Nanoseconds, Some(TimeZone::UTC))
+}
+
+/// An actor id as the outputs write it: `Int64`, the same 64 bits, so an id above
+/// `i64::MAX` (possible only in a canonical table's `actor_id`) reads negative.
+pub fn id_i64(id: u64) -> i64 {
+    id as i64
+}
+
+/// The absolute time of `t` seconds after `start_ns`, in ns (`None` without a start, or when
+/// `t` is not finite or the sum leaves the i64 range).
+pub fn absolute_ns(start_ns: Option<i64>, t: f64) -> Option<i64> {
+    let start = start_ns?;
+    let off = (t * 1e9).round();
+    if !off.is_finite() || off.abs() >= 9.2e18 {
+        return None;
+    }
+    start.checked_add(off as i64)
+}
+
+/// A column of absolute times (ns) typed as [`timestamp_type`].
+fn timestamps(name: &str, ns: Vec<Option<i64>>) -> PolarsResult<Column> {
+    Ok(Series::new(name.into(), ns).cast(&timestamp_type())?.into())
 }
 
 /// What the scan knows about an event beyond [`LogEvent`]: its number in the log (1-based, in
@@ -106,11 +143,15 @@ pub fn events_frame_detailed(
         Column::new("event".into(), numbers),
         Column::new(
             "ego_id".into(),
-            rows.iter().map(|r| r.event.ego_id).collect::<Vec<u64>>(),
+            rows.iter()
+                .map(|r| id_i64(r.event.ego_id))
+                .collect::<Vec<i64>>(),
         ),
         Column::new(
             "other_id".into(),
-            rows.iter().map(|r| r.event.other_id).collect::<Vec<u64>>(),
+            rows.iter()
+                .map(|r| id_i64(r.event.other_id))
+                .collect::<Vec<i64>>(),
         ),
         Column::new("kind".into(), s(|e| e.kind.as_str())),
         Column::new("start_t".into(), f(|e| e.start_t)),
@@ -129,14 +170,36 @@ pub fn events_frame_detailed(
         Column::new(
             "at_fault_id".into(),
             rows.iter()
-                .map(|r| r.event.fault.at_fault_id)
-                .collect::<Vec<Option<u64>>>(),
+                .map(|r| r.event.fault.at_fault_id.map(id_i64))
+                .collect::<Vec<Option<i64>>>(),
         ),
         Column::new("rule".into(), s(|e| e.fault.rule.as_str())),
         Column::new("closing_speed_mps".into(), sev(|s| s.closing_speed_mps)),
         Column::new("min_gap_m".into(), sev(|s| s.min_gap_m)),
         Column::new("min_ttc_s".into(), sev(|s| s.min_ttc_s)),
         Column::new("evidence".into(), s(|e| e.fault.evidence.as_str())),
+        timestamps(
+            "start_time",
+            rows.iter()
+                .map(|r| absolute_ns(r.log_start_ns, r.event.start_t))
+                .collect(),
+        )?,
+        timestamps(
+            "end_time",
+            rows.iter()
+                .map(|r| absolute_ns(r.log_start_ns, r.event.end_t))
+                .collect(),
+        )?,
+        timestamps(
+            "collision_time",
+            rows.iter()
+                .map(|r| {
+                    r.event
+                        .collision_t
+                        .and_then(|t| absolute_ns(r.log_start_ns, t))
+                })
+                .collect(),
+        )?,
     ];
     DataFrame::new_infer_height(cols)
 }
@@ -197,6 +260,7 @@ pub fn logs_frame_detailed(
             "n_gaps".into(),
             rows.iter().map(|r| r.n_gaps).collect::<Vec<Option<u64>>>(),
         ),
+        timestamps("start_time", rows.iter().map(|r| r.start_time_ns).collect())?,
     ];
     DataFrame::new_infer_height(cols)
 }
@@ -365,6 +429,7 @@ mod tests {
     fn event(kind: EventKind, lead: Option<f64>) -> LogEvent {
         LogEvent {
             log: "logs/a_very_long_directory_name/cut_in_collision_7.mcap".into(),
+            log_start_ns: None,
             event: Event {
                 ego_id: 0,
                 other_id: 1,
@@ -399,6 +464,7 @@ mod tests {
             n_collisions: collisions,
             n_contacts: 0,
             n_gaps: None,
+            start_time_ns: None,
         }
     }
 
@@ -468,14 +534,24 @@ mod tests {
             "min_gap_m",
             "min_ttc_s",
             "evidence",
+            "start_time",
+            "end_time",
+            "collision_time",
         ] {
             assert!(names.iter().any(|n| n == c), "{c}");
+        }
+        assert_eq!(df.column("ego_id").unwrap().dtype(), &DataType::Int64);
+        assert_eq!(df.column("at_fault_id").unwrap().dtype(), &DataType::Int64);
+        // Without a log start every absolute time is null.
+        for c in ["start_time", "end_time", "collision_time"] {
+            assert_eq!(df.column(c).unwrap().dtype(), &timestamp_type());
+            assert_eq!(df.column(c).unwrap().null_count(), 1, "{c}");
         }
         assert_eq!(df.column("peak_score").unwrap().null_count(), 1);
         assert_eq!(df.column("source").unwrap().null_count(), 1);
         assert_eq!(df.column("lead_time_s").unwrap().null_count(), 1);
         let logs = logs_frame(&[log_row("ok", 2, 0)]).unwrap();
-        assert_eq!(logs.width(), 12);
+        assert_eq!(logs.width(), 13);
         assert_eq!(df.column("event").unwrap().u64().unwrap().get(0), Some(1));
         assert_eq!(df.column("min_ttc_s").unwrap().null_count(), 1);
         // Without details events are numbered in order within each log.
@@ -510,6 +586,38 @@ mod tests {
             Some(12.5)
         );
         assert_eq!(logs.height(), 1);
+    }
+
+    #[test]
+    fn absolute_times_are_the_log_start_plus_the_relative_seconds() {
+        let start = 1_766_620_800_000_000_000_i64;
+        let mut e = event(EventKind::Collision, Some(1.0));
+        e.log_start_ns = Some(start);
+        e.event.other_id = u64::MAX;
+        let df = events_frame(&[e]).unwrap();
+        let ns = |c: &str| {
+            df.column(c)
+                .unwrap()
+                .cast(&DataType::Int64)
+                .unwrap()
+                .i64()
+                .unwrap()
+                .get(0)
+        };
+        assert_eq!(ns("start_time"), Some(start + 10_400_000_000));
+        assert_eq!(ns("end_time"), Some(start + 12_000_000_000));
+        assert_eq!(ns("collision_time"), Some(start + 12_070_000_000));
+        // An id above i64::MAX keeps its 64 bits and reads negative.
+        assert_eq!(ns("other_id"), Some(-1));
+        let mut row = log_row("ok", 0, 0);
+        row.start_time_ns = Some(start);
+        let logs = logs_frame(&[row, log_row("error", 0, 0)]).unwrap();
+        let col = logs.column("start_time").unwrap();
+        assert_eq!(col.dtype(), &timestamp_type());
+        assert_eq!(col.null_count(), 1);
+        assert_eq!(absolute_ns(Some(start), f64::NAN), None);
+        assert_eq!(absolute_ns(Some(i64::MAX), 1.0), None);
+        assert_eq!(absolute_ns(Some(start), -0.5), Some(start - 500_000_000));
     }
 
     #[test]

@@ -22,6 +22,7 @@ pub struct LocalScan {
 /// Files of the plain layout, fetched from a prefix when present.
 const PLAIN: &[&str] = &[
     "logs.csv",
+    "logs.parquet",
     "events.parquet",
     "events.csv",
     "summary.json",
@@ -144,6 +145,8 @@ fn stack_parts(out: &OutDir, files: &[String], dir: &Path) -> Result<(), Storage
     if let Some(df) = read_parts(out, &logs)? {
         let p = dir.join("logs.csv");
         write_csv_df(&df, &p).map_err(|e| write_err(&p, e))?;
+        let p = dir.join("logs.parquet");
+        write_parquet_df(&df, &p).map_err(|e| write_err(&p, e))?;
     }
     for t in ["events", "traces"] {
         if let Some(df) = read_parts(out, &parts_of(files, t, ".parquet"))? {

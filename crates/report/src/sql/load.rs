@@ -33,7 +33,8 @@ fn logs_schema() -> Schema {
 }
 
 impl ScanTables {
-    /// Reads `events.parquet` and `logs.csv` of every folder.
+    /// Reads `events.parquet` and `logs.parquet` (or, from older scans, `logs.csv`) of every
+    /// folder.
     pub fn load(dirs: &[PathBuf]) -> Result<ScanTables, SqlError> {
         if dirs.is_empty() {
             return Err(SqlError::Mismatch("no scan folder given".into()));
@@ -112,22 +113,32 @@ fn load_one(dir: &Path) -> Result<(DataFrame, DataFrame), SqlError> {
         }
     };
     let events_path = need("events.parquet")?;
-    let logs_path = need("logs.csv")?;
     let read_err = |p: &Path, e: PolarsError| SqlError::Read {
         path: p.to_path_buf(),
         msg: e.to_string(),
     };
-    let mut events = File::open(&events_path)
-        .map_err(PolarsError::from)
-        .and_then(|f| ParquetReader::new(f).finish())
-        .map_err(|e| read_err(&events_path, e))?;
-    let mut logs = CsvReadOptions::default()
-        .with_has_header(true)
-        .with_schema_overwrite(Some(logs_schema().into()))
-        .with_infer_schema_length(None)
-        .try_into_reader_with_file_path(Some(logs_path.clone()))
-        .and_then(|r| r.finish())
-        .map_err(|e| read_err(&logs_path, e))?;
+    let read_parquet = |p: &Path| {
+        File::open(p)
+            .map_err(PolarsError::from)
+            .and_then(|f| ParquetReader::new(f).finish())
+            .map_err(|e| read_err(p, e))
+    };
+    let mut events = read_parquet(&events_path)?;
+    // `logs.parquet` keeps the column types (timestamps among them); scans written before it
+    // existed have only `logs.csv`.
+    let logs_pq = dir.join("logs.parquet");
+    let mut logs = if logs_pq.is_file() {
+        read_parquet(&logs_pq)?
+    } else {
+        let logs_path = need("logs.csv")?;
+        CsvReadOptions::default()
+            .with_has_header(true)
+            .with_schema_overwrite(Some(logs_schema().into()))
+            .with_infer_schema_length(None)
+            .try_into_reader_with_file_path(Some(logs_path.clone()))
+            .and_then(|r| r.finish())
+            .map_err(|e| read_err(&logs_path, e))?
+    };
     let tag = dir.display().to_string();
     for df in [&mut events, &mut logs] {
         let n = df.height();
@@ -137,18 +148,26 @@ fn load_one(dir: &Path) -> Result<(DataFrame, DataFrame), SqlError> {
     Ok((events, logs))
 }
 
-/// Stacks the folders' tables; a column missing in one folder (an older scan) is null there.
+/// Stacks the folders' tables; a column missing in one folder (an older scan) is null there,
+/// and an integer column typed differently in two folders (ids were unsigned before schema
+/// version 2) is read as `Int64` in all.
 fn stack(parts: Vec<DataFrame>, table: &str) -> Result<DataFrame, SqlError> {
     let mut fields: Vec<(PlSmallStr, DataType)> = Vec::new();
     for df in &parts {
         for (name, dtype) in df.schema().iter() {
-            match fields.iter().find(|(n, _)| n == name) {
+            match fields.iter_mut().find(|(n, _)| n == name) {
+                Some((_, t)) if t.is_integer() && dtype.is_integer() => {
+                    if t != dtype {
+                        *t = DataType::Int64;
+                    }
+                }
                 Some((_, t)) if t != dtype && *dtype != DataType::Null => {
                     if *t != DataType::Null {
                         return Err(SqlError::Mismatch(format!(
                             "column `{name}` of `{table}` is {t} in one folder and {dtype} in another"
                         )));
                     }
+                    *t = dtype.clone();
                 }
                 Some(_) => {}
                 None => fields.push((name.clone(), dtype.clone())),

@@ -53,13 +53,19 @@ fn log_row(log: &str, status: &str, hours: Option<f64>, alerts: u64, collisions:
         n_collisions: collisions,
         n_contacts: 0,
         n_gaps: None,
+        start_time_ns: (status == "ok").then_some(START_NS),
     }
 }
+
+/// 2026-12-25T00:00:00Z, the start every scanned test log is given.
+const START_NS: i64 = 1_798_156_800_000_000_000;
 
 fn write_scan(dir: &Path, events: &[LogEvent], logs: &[LogRow]) {
     std::fs::create_dir_all(dir).unwrap();
     write_parquet_df(&events_frame(events).unwrap(), &dir.join("events.parquet")).unwrap();
-    write_csv_df(&logs_frame(logs).unwrap(), &dir.join("logs.csv")).unwrap();
+    let logs = logs_frame(logs).unwrap();
+    write_csv_df(&logs, &dir.join("logs.csv")).unwrap();
+    write_parquet_df(&logs, &dir.join("logs.parquet")).unwrap();
 }
 
 fn fleet(root: &Path) -> Vec<PathBuf> {
@@ -67,6 +73,7 @@ fn fleet(root: &Path) -> Vec<PathBuf> {
     let b = root.join("b");
     let ev = |log: &str, e: Event| LogEvent {
         log: log.into(),
+        log_start_ns: Some(START_NS),
         event: e,
     };
     write_scan(
@@ -139,7 +146,7 @@ fn queries_answer_the_readme_examples() {
         at_fault
             .column("at_fault_id")
             .unwrap()
-            .u64()
+            .i64()
             .unwrap()
             .get(0),
         Some(2)
@@ -169,6 +176,79 @@ fn queries_answer_the_readme_examples() {
         .unwrap()
         .get(0);
     assert!((v.unwrap() - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn absolute_times_are_timestamps_that_sql_can_compare() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = ScanTables::load(&fleet(tmp.path())).unwrap();
+    let ts = mlcp_scan::report::timestamp_type();
+    assert_eq!(t.logs.column("start_time").unwrap().dtype(), &ts);
+    assert_eq!(t.events.column("collision_time").unwrap().dtype(), &ts);
+    // The failed log has no start; every scanned one has the fleet's.
+    assert_eq!(t.logs.column("start_time").unwrap().null_count(), 2);
+    let c = run(
+        &t,
+        None,
+        "SELECT log, collision_t, collision_time FROM events \
+         WHERE kind = 'collision' AND collision_time > start_time ORDER BY collision_time",
+    )
+    .unwrap();
+    assert_eq!(c.height(), 1);
+    let t_rel = c
+        .column("collision_t")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .get(0)
+        .unwrap();
+    let abs = c
+        .column("collision_time")
+        .unwrap()
+        .cast(&DataType::Int64)
+        .unwrap()
+        .i64()
+        .unwrap()
+        .get(0)
+        .unwrap();
+    assert_eq!(abs, START_NS + (t_rel * 1e9).round() as i64);
+}
+
+/// A folder written before schema version 2 (unsigned ids, `logs.csv` only) stacks with a new
+/// one: ids are read as Int64 in both, the missing timestamps are null.
+#[test]
+fn an_older_scan_folder_stacks_with_a_new_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut dirs = fleet(tmp.path());
+    let old = tmp.path().join("old");
+    std::fs::create_dir_all(&old).unwrap();
+    let mut ev = DataFrame::new_infer_height(vec![
+        Column::new("log".into(), ["o1.mcap"]),
+        Column::new("ego_id".into(), [0u64]),
+        Column::new("other_id".into(), [7u64]),
+        Column::new("kind".into(), ["alert"]),
+        Column::new("start_t".into(), [1.0]),
+        Column::new("end_t".into(), [2.0]),
+    ])
+    .unwrap();
+    ParquetWriter::new(std::fs::File::create(old.join("events.parquet")).unwrap())
+        .finish(&mut ev)
+        .unwrap();
+    std::fs::write(
+        old.join("logs.csv"),
+        "log,format,status,error,duration_s,distance_km,driven_s,n_actors,n_alerts,n_collisions\n\
+         o1.mcap,mcap,ok,,60.0,1.0,60.0,3,1,0\n",
+    )
+    .unwrap();
+    dirs.push(old);
+    let t = ScanTables::load(&dirs).unwrap();
+    assert_eq!(
+        t.events.column("other_id").unwrap().dtype(),
+        &DataType::Int64
+    );
+    assert_eq!(t.events.height(), 4);
+    assert_eq!(t.logs.height(), 5);
+    assert_eq!(t.logs.column("start_time").unwrap().null_count(), 3);
 }
 
 #[test]
