@@ -2,7 +2,7 @@
 //! comments are the `--help` text).
 
 use crate::commands::{self, Ctx, Outcome};
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Offline forensic analysis of autonomous-vehicle logs with machine-learned correctness
 /// properties (MLCPs): how risky does a vehicle drive, was a collision imminent before it
@@ -71,6 +71,22 @@ pub enum Command {
     /// List the inputs under files, folders and object-store prefixes as `scan` takes them
     /// (optionally one `--shard I/N`), without reading them: one line per input, or JSON lines.
     Ls(commands::ls::LsArgs),
+    /// Write a copy of an MCAP log with a scan's findings as Foxglove channels.
+    ///
+    /// Every record of the log is copied unchanged; three JSON channels are added:
+    /// /mlcp_audit/events (foxglove.Log: one line per alert and collision, with the fault),
+    /// /mlcp_audit/state (the pair's state clear/alert/collision and score, for the State
+    /// Transitions and Plot panels) and /mlcp_audit/boxes (foxglove.SceneUpdate: both vehicles'
+    /// boxes coloured by that state, in frame `world`).
+    Annotate(commands::annotate::AnnotateArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
+    ///
+    /// e.g. `mlcp-audit completions bash > ~/.local/share/bash-completion/completions/mlcp-audit`.
+    Completions(commands::shell::CompletionsArgs),
+    /// Write the manual pages (roff): `mlcp-audit.1` and one `mlcp-audit-COMMAND.1` per command.
+    ///
+    /// Without `--out`, prints `mlcp-audit.1` on stdout (`mlcp-audit man | man -l -`).
+    Man(commands::shell::ManArgs),
 }
 
 impl Ctx {
@@ -78,6 +94,7 @@ impl Ctx {
     pub fn from_cli(cli: &Cli) -> Self {
         Ctx {
             verbosity: if cli.quiet { 0 } else { 1 + cli.verbose },
+            bars: indicatif::MultiProgress::new(),
         }
     }
 }
@@ -86,6 +103,9 @@ impl Ctx {
 pub fn dispatch(ctx: &Ctx, command: &Command) -> anyhow::Result<Outcome> {
     match command {
         Command::Inspect(a) => commands::inspect::run(ctx, a),
+        Command::Annotate(a) => commands::annotate::run(ctx, a),
+        Command::Completions(a) => commands::shell::completions(a, Cli::command()),
+        Command::Man(a) => commands::shell::man(ctx, a, Cli::command()),
         Command::Convert(a) => commands::convert::run(ctx, a),
         Command::Generate(a) => commands::generate::run(ctx, a),
         Command::Train(a) => commands::train::run(ctx, a),

@@ -34,9 +34,16 @@ fn main() {
         2 => "info",
         _ => "debug",
     };
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))
+    let logger = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))
         .format_timestamp(None)
-        .init();
+        .build();
+    let max_level = logger.filter();
+    if indicatif_log_bridge::LogWrapper::new(ctx.bars.clone(), logger)
+        .try_init()
+        .is_ok()
+    {
+        log::set_max_level(max_level);
+    }
     match dispatch(&ctx, &cli.command) {
         Ok(outcome) => std::process::exit(outcome.exit_code()),
         Err(e) => {

@@ -1,6 +1,7 @@
 //! One module per subcommand, each `run(ctx, args) -> Result<Outcome>`; `cli::dispatch` is the one
 //! `match` over them. Commands turn arguments into library calls and render what users read.
 
+pub mod annotate;
 pub mod cat;
 pub mod convert;
 pub mod eval;
@@ -13,23 +14,27 @@ pub mod report;
 pub mod samples;
 pub mod scan;
 pub mod scan_shard;
+pub mod shell;
 pub mod sql;
 pub mod train;
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 /// What every command may use: how much to say, whether to draw progress bars.
 #[derive(Clone, Debug)]
 pub struct Ctx {
     /// 0 quiet, 1 normal, 2+ verbose.
     pub verbosity: u8,
+    /// Where progress bars are drawn; log lines and notes are printed above them (the logger
+    /// is wrapped by `indicatif_log_bridge` in `main`).
+    pub bars: MultiProgress,
 }
 
 impl Ctx {
-    /// Prints a line on stderr unless quiet.
+    /// Prints a line on stderr unless quiet (above any progress bar).
     pub fn note(&self, msg: impl AsRef<str>) {
         if self.verbosity >= 1 {
-            eprintln!("{}", msg.as_ref());
+            self.bars.suspend(|| eprintln!("{}", msg.as_ref()));
         }
     }
 
@@ -38,7 +43,8 @@ impl Ctx {
         if self.verbosity == 0 {
             return ProgressBar::hidden();
         }
-        let pb = ProgressBar::new(len);
+        // Added before anything is drawn, so that every draw goes through `bars`.
+        let pb = self.bars.add(ProgressBar::new(len));
         pb.set_style(
             ProgressStyle::with_template(
                 "{msg:>12} [{bar:40.cyan/blue}] {pos}/{len} ({per_sec}, eta {eta})",

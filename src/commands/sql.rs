@@ -77,7 +77,8 @@ pub fn run(ctx: &Ctx, args: &SqlArgs) -> anyhow::Result<Outcome> {
         let n = tables.readable_logs().len();
         ctx.note(format!("loading `frames` from {n} logs"));
         let skipped = |log: &str, why: &str| {
-            eprintln!("warning: `frames` leaves out {log}: {why}");
+            ctx.bars
+                .suspend(|| eprintln!("warning: `frames` leaves out {log}: {why}"));
         };
         Some(load_frames(&tables, &skipped)?)
     } else {

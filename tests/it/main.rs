@@ -9,6 +9,7 @@ mod report_common;
 mod s3_common;
 mod scan_common;
 
+mod annotate_cli;
 mod architecture;
 mod commonroad_cli;
 mod eval_cli;
@@ -32,6 +33,7 @@ mod scan_families;
 mod scan_model;
 mod scan_realism;
 mod scan_samples;
+mod shell_cli;
 mod sql_cli;
 mod storage_s3;
 mod sumo_corpus;

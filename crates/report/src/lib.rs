@@ -28,6 +28,7 @@
 //! - **Worst events**: collisions first (fastest closing speed first), then alerts (smallest TTC,
 //!   then highest score).
 
+pub mod annotate;
 pub mod escape;
 pub mod group;
 pub mod html;
