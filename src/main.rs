@@ -24,8 +24,38 @@ fn restore_default_sigpipe() {
     }
 }
 
+/// The environment variable a supervisor (the Ray driver) sets to its own pid: the process then
+/// dies with that parent (Linux `PR_SET_PDEATHSIG`), so a killed worker leaves no orphan scan
+/// writing into a shard its retry is writing too, and it stops at once when the parent is
+/// already gone. This replaces a `preexec_fn` in the supervisor, which is unsafe in threaded
+/// processes such as Ray workers.
+const DIE_WITH_PARENT: &str = "MLCP_AUDIT_DIE_WITH_PARENT";
+
+fn die_with_parent() {
+    let Some(want) = std::env::var_os(DIE_WITH_PARENT) else {
+        return;
+    };
+    let Some(want) = want.to_str().and_then(|s| s.parse::<i32>().ok()) else {
+        eprintln!("error: {DIE_WITH_PARENT} must be the parent's process id");
+        std::process::exit(2);
+    };
+    #[cfg(target_os = "linux")]
+    // SAFETY: prctl with PR_SET_PDEATHSIG and a valid signal number has no memory effects;
+    // getppid cannot fail.
+    unsafe {
+        libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL as libc::c_ulong);
+        if libc::getppid() != want {
+            eprintln!("error: the parent process {want} is gone ({DIE_WITH_PARENT}): not starting");
+            std::process::exit(1);
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = want;
+}
+
 fn main() {
     restore_default_sigpipe();
+    die_with_parent();
     let cli = Cli::parse();
     let ctx = Ctx::from_cli(&cli);
     let level = match ctx.verbosity {

@@ -24,28 +24,15 @@ listing (a prefix that cannot be listed; an unreadable local file is not one: it
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import math
 import os
-import signal
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
 
 import ray
-
-# Linux's prctl(PR_SET_PDEATHSIG): the scan dies with the Ray worker that started it, so a killed
-# worker never leaves an orphan scan writing into the shard while its retry runs.
-_PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent() -> None:
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    except OSError:
-        pass  # not Linux: the retry may overlap an orphan; scan's manifest still dedups
 
 
 class ShardFailed(RuntimeError):
@@ -67,13 +54,33 @@ class ShardResult:
 SCAN_DONE = (0, 3, 4)
 
 
+def scan_command(binary: str, inputs: list[str], out: str, shard: int, shards: int, jobs: int,
+                 scan_args: list[str]) -> list[str]:
+    """`binary scan INPUTS --shard shard/shards --out OUT --jobs JOBS SCAN_ARGS` (no `--jobs`
+    of ours when SCAN_ARGS has one)."""
+    threads = [] if any(a == "--jobs" or a.startswith("--jobs=") for a in scan_args) \
+        else ["--jobs", str(jobs)]
+    return [binary, "scan", *inputs, "--shard", f"{shard}/{shards}", "--out", out, *threads,
+            *scan_args]
+
+
+def scan_env(jobs: int) -> dict[str, str]:
+    """The scan's environment: the worker's, with the scan's thread count for every thread pool
+    it starts, and the worker's pid, so the scan dies with the worker (`mlcp-audit` sets
+    PR_SET_PDEATHSIG itself; no `preexec_fn`, which is unsafe in Ray's threaded workers)."""
+    env = dict(os.environ)
+    env["RAYON_NUM_THREADS"] = str(jobs)
+    env["MLCP_AUDIT_DIE_WITH_PARENT"] = str(os.getpid())
+    return env
+
+
 @ray.remote
-def scan_shard(binary: str, inputs: list[str], out: str, shard: int, shards: int,
+def scan_shard(binary: str, inputs: list[str], out: str, shard: int, shards: int, jobs: int,
                scan_args: list[str]) -> ShardResult:
-    """One Ray task: `binary scan INPUTS --shard shard/shards --out OUT SCAN_ARGS`."""
-    cmd = [binary, "scan", *inputs, "--shard", f"{shard}/{shards}", "--out", out, *scan_args]
+    """One Ray task: the shard's `scan` on `jobs` threads (the task's CPUs)."""
+    cmd = scan_command(binary, inputs, out, shard, shards, jobs, scan_args)
     started = time.monotonic()
-    proc = subprocess.run(cmd, capture_output=True, text=True, preexec_fn=_die_with_parent)
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=scan_env(jobs))
     tail = (proc.stdout[-2000:] + proc.stderr[-2000:]).strip()
     if proc.returncode not in SCAN_DONE:
         raise ShardFailed(f"shard {shard}/{shards}: scan exited {proc.returncode}: {tail}")
@@ -102,8 +109,9 @@ def run_shards(args: argparse.Namespace, shards: int) -> list[ShardResult]:
     """Submit every shard and wait; print one progress line per finished shard."""
     task = scan_shard.options(max_retries=args.retries, retry_exceptions=True,
                               num_cpus=args.cpus_per_shard)
+    jobs = max(1, int(args.cpus_per_shard))
     pending = {
-        task.remote(args.binary, args.inputs, args.out, i, shards, args.scan_args): i
+        task.remote(args.binary, args.inputs, args.out, i, shards, jobs, args.scan_args): i
         for i in range(shards)
     }
     done: list[ShardResult] = []
@@ -151,7 +159,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--shards", type=int, help="number of shards (default: from --logs-per-shard)")
     p.add_argument("--logs-per-shard", type=int, default=200)
     p.add_argument("--retries", type=int, default=3, help="retries per failed shard")
-    p.add_argument("--cpus-per-shard", type=float, default=1.0)
+    p.add_argument("--cpus-per-shard", type=float, default=1.0,
+                   help="CPUs Ray reserves per shard; the scan runs on that many threads "
+                        "(`--jobs`, at least 1)")
     p.add_argument("--report-out", help="where report writes (default: OUT/report)")
     p.add_argument("--no-report", action="store_true")
     args = p.parse_args(argv)

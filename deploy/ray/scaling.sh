@@ -5,7 +5,8 @@
 # 104 CSV logs copied COPIES times (default 10: 1,040 small logs). For 1 and then 2 worker
 # processes (`ray start --num-cpus`), a local head node is started in a private network namespace
 # (loopback only), the driver scans the logs in SHARDS shards (default 8) with the release binary,
-# each scan on one thread, and the wall time and logs/s are printed.
+# each scan on one thread (the driver passes `--jobs 1`: one CPU per shard), and the wall time
+# and logs/s are printed.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 py="$1"; copies="${2:-10}"; shards="${3:-8}"
@@ -28,7 +29,7 @@ ip link set lo up
 "$ray_bin" start --head --node-ip-address=127.0.0.1 --port=6399 --num-cpus=$cpus \
   --include-dashboard=false --disable-usage-stats --temp-dir="$work/ray-$cpus" >/dev/null 2>&1
 s=\$(date +%s.%N)
-RAYON_NUM_THREADS=1 "$py" deploy/ray/driver.py --address 127.0.0.1:6399 --binary "$bin" \
+"$py" deploy/ray/driver.py --address 127.0.0.1:6399 --binary "$bin" \
   --inputs "$work/logs" --out "$work/out-$cpus" --shards $shards --no-report -- --ttc 2.5 >/dev/null
 e=\$(date +%s.%N)
 "$ray_bin" stop --force >/dev/null 2>&1 || true

@@ -12,6 +12,7 @@ mod scan_common;
 mod annotate_cli;
 mod architecture;
 mod commonroad_cli;
+mod deploy_files;
 mod eval_cli;
 mod generate_cli;
 mod generate_estimate;
