@@ -118,6 +118,7 @@ fn write_scan(dir: &Path) {
         for (k, (ev, sev)) in evs.iter().enumerate() {
             traces.push(EventTrace {
                 log: log.clone(),
+                log_start_ns: Some(1_798_156_800_000_000_000 + i as i64 * 600_000_000_000),
                 number: k as u64 + 1,
                 lane_width_m: 3.5,
                 points: trace(&mut rng, ev.start_t - 3.0, ev.end_t + 1.0),

@@ -25,6 +25,7 @@ use mlcp_scan::{
 use mlcp_storage::input::{list_inputs, Input, Kind, TempDir};
 use mlcp_storage::out::OutDir;
 use rayon::prelude::*;
+use serde::Serialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -224,9 +225,36 @@ fn model_scorer(
 /// Stack of each scan worker thread.
 pub(super) const WORKER_STACK_BYTES: usize = 16 << 20;
 
+/// Where one log's scan spent its time (s of wall time; `summary.json`'s `timing.phases_s` adds
+/// them over the logs, so when logs are scanned at once they overlap).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub(super) struct Phases {
+    /// Reading and decoding the log into the canonical frame.
+    pub(super) decode: f64,
+    /// Conditioning the tracks.
+    pub(super) condition: f64,
+    /// The egos' road frames and traffic grids.
+    pub(super) road_frame: f64,
+    /// Contacts, windows, features, scoring (model and TTC), alert runs, collisions, fault.
+    pub(super) pairs: f64,
+    /// Each event's severity and trace, refined starts included.
+    pub(super) events: f64,
+}
+
+impl Phases {
+    pub(super) fn add(&mut self, o: &Phases) {
+        self.decode += o.decode;
+        self.condition += o.condition;
+        self.road_frame += o.road_frame;
+        self.pairs += o.pairs;
+        self.events += o.events;
+    }
+}
+
 /// What one worker returns for one file.
 pub(super) struct FileResult {
     pub(super) row: LogRow,
+    pub(super) phases: Phases,
     /// The ego's time covered (s), for `driven_s`.
     pub(super) driven_s: Option<f64>,
     pub(super) events: Vec<LogEvent>,
@@ -235,9 +263,10 @@ pub(super) struct FileResult {
 }
 
 impl FileResult {
-    fn failed(row: LogRow) -> Self {
+    fn failed(row: LogRow, phases: Phases) -> Self {
         FileResult {
             row,
+            phases,
             driven_s: None,
             events: Vec::new(),
             details: Vec::new(),
@@ -312,6 +341,7 @@ fn log_events(
         };
         traces.push(EventTrace {
             log: name.to_string(),
+            log_start_ns: start_ns,
             number,
             lane_width_m,
             points,
@@ -338,11 +368,15 @@ pub(super) fn scan_file(
 ) -> FileResult {
     let name = input.name.clone();
     let mut row = blank_row(&name, "error", String::new());
-    let log = match input.read(opts) {
+    let mut phases = Phases::default();
+    let clock = Instant::now();
+    let log = input.read(opts);
+    phases.decode = clock.elapsed().as_secs_f64();
+    let log = match log {
         Ok(l) => l,
         Err(e) => {
             row.error = e.kind.to_string();
-            return FileResult::failed(row);
+            return FileResult::failed(row, phases);
         }
     };
     row.format = log.meta.format.to_string();
@@ -360,11 +394,14 @@ pub(super) fn scan_file(
     }
     // The frames are dropped at the end of this function: only events are kept. Everything
     // below (events, severity, traces) reads the conditioned frame.
-    let conditioned = match condition_frame(&log.frame, &settings.conditioning) {
+    let clock = Instant::now();
+    let conditioned = condition_frame(&log.frame, &settings.conditioning);
+    phases.condition = clock.elapsed().as_secs_f64();
+    let conditioned = match conditioned {
         Ok(c) => c,
         Err(e) => {
             row.error = format!("cannot condition the tracks: {e}");
-            return FileResult::failed(row);
+            return FileResult::failed(row, phases);
         }
     };
     drop(log.frame);
@@ -379,6 +416,9 @@ pub(super) fn scan_file(
             row.n_contacts = s.n_contacts() as u64;
             row.n_gaps = Some(s.n_gaps as u64);
             let driven_s = Some(s.driven_s);
+            phases.road_frame = s.road_s;
+            phases.pairs = s.pairs_s;
+            let clock = Instant::now();
             let (events, details, traces) = log_events(
                 &name,
                 row.start_time_ns,
@@ -387,8 +427,10 @@ pub(super) fn scan_file(
                 scorer,
                 settings,
             );
+            phases.events = clock.elapsed().as_secs_f64();
             FileResult {
                 row,
+                phases,
                 driven_s,
                 events,
                 details,
@@ -397,7 +439,7 @@ pub(super) fn scan_file(
         }
         Err(e) => {
             row.error = e.to_string();
-            FileResult::failed(row)
+            FileResult::failed(row, phases)
         }
     }
 }
@@ -484,7 +526,9 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
     let mut traces: Vec<EventTrace> = Vec::new();
     let mut driven: HashMap<String, f64> = HashMap::new();
     let n_scanned = results.len();
+    let mut phases = Phases::default();
     for r in results {
+        phases.add(&r.phases);
         if let Some(d) = r.driven_s {
             driven.insert(r.row.log.clone(), d);
         }
@@ -496,10 +540,12 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
     rows.sort_by(|a, b| a.log.cmp(&b.log));
     let driven_s: Vec<Option<f64>> = rows.iter().map(|r| driven.get(&r.log).copied()).collect();
     let elapsed = started.elapsed().as_secs_f64();
-    let stats = RunStats {
+    let mut stats = RunStats {
         elapsed_s: elapsed,
         n_scanned,
         jobs: pool.current_num_threads(),
+        phases,
+        write_s: 0.0,
     };
     let tables = Tables {
         events: &events,
@@ -509,13 +555,41 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
         traces: &traces,
     };
     let out = OutDir::parse(&args.out)?;
-    match &out {
-        OutDir::Local(dir) => write_outputs(dir, &tables, &choice, &settings, &fault, &stats)?,
+    // The write time is measured on the tables, so summary.json gives the time of every file
+    // but itself.
+    let clock = Instant::now();
+    let tmp = match &out {
+        OutDir::Local(dir) => {
+            write_tables(dir, &tables)?;
+            None
+        }
         OutDir::Remote(_) => {
             let tmp = TempDir::new("scan-out")?;
-            write_outputs(tmp.path(), &tables, &choice, &settings, &fault, &stats)?;
-            out.upload_dir(tmp.path())?;
+            write_tables(tmp.path(), &tables)?;
+            Some(tmp)
         }
+    };
+    stats.write_s = clock.elapsed().as_secs_f64();
+    log::info!(
+        "time per phase (s, summed over the logs): decode {:.3}, conditioning {:.3}, road frame {:.3}, pairs {:.3}, events {:.3}; writing {:.3}; wall {:.3}",
+        phases.decode,
+        phases.condition,
+        phases.road_frame,
+        phases.pairs,
+        phases.events,
+        stats.write_s,
+        elapsed
+    );
+    let dir = tmp.as_ref().map_or_else(
+        || match &out {
+            OutDir::Local(d) => d.clone(),
+            OutDir::Remote(_) => unreachable!("remote outputs are written to a temporary folder"),
+        },
+        |t| t.path().to_path_buf(),
+    );
+    write_summary(&dir, &tables, &choice, &settings, &fault, &stats)?;
+    if tmp.is_some() {
+        out.upload_dir(&dir)?;
     }
     print!("{}", render_table(&events, &rows, 20));
     ctx.note(format!("reports in {}", out.display()));
@@ -530,6 +604,10 @@ pub(super) struct RunStats {
     pub(super) elapsed_s: f64,
     pub(super) n_scanned: usize,
     pub(super) jobs: usize,
+    /// Time per phase, summed over the logs.
+    pub(super) phases: Phases,
+    /// Writing the tables (s).
+    pub(super) write_s: f64,
 }
 
 /// What the scan writes.
@@ -541,14 +619,7 @@ struct Tables<'a> {
     traces: &'a [EventTrace],
 }
 
-fn write_outputs(
-    out: &Path,
-    tables: &Tables,
-    choice: &ScorerChoice,
-    settings: &ScanSettings,
-    fault: &FaultConfig,
-    stats: &RunStats,
-) -> anyhow::Result<()> {
+fn write_tables(out: &Path, tables: &Tables) -> anyhow::Result<()> {
     let (events, rows) = (tables.events, tables.rows);
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create --out {}", out.display()))?;
@@ -564,7 +635,18 @@ fn write_outputs(
         .with_context(|| format!("writing {}", out.join("logs.parquet").display()))?;
     write_parquet_df(&traces_frame(tables.traces)?, &out.join("traces.parquet"))
         .with_context(|| format!("writing {}", out.join("traces.parquet").display()))?;
-    let totals = Totals::of_structs(events, rows, tables.driven_s);
+    Ok(())
+}
+
+fn write_summary(
+    out: &Path,
+    tables: &Tables,
+    choice: &ScorerChoice,
+    settings: &ScanSettings,
+    fault: &FaultConfig,
+    stats: &RunStats,
+) -> anyhow::Result<()> {
+    let totals = Totals::of_structs(tables.events, tables.rows, tables.driven_s);
     let summary = summary_json(&totals, choice, settings, fault, stats);
     std::fs::write(
         out.join("summary.json"),
@@ -670,6 +752,8 @@ pub(super) fn summary_json(
             "elapsed_s": stats.elapsed_s,
             "logs_per_s": if stats.elapsed_s > 0.0 { stats.n_scanned as f64 / stats.elapsed_s } else { 0.0 },
             "jobs": stats.jobs,
+            "phases_s": stats.phases,
+            "write_s": stats.write_s,
             "bytes_fetched_from_storage": mlcp_storage::remote::BYTES_FETCHED.load(std::sync::atomic::Ordering::Relaxed),
         },
     })

@@ -15,8 +15,8 @@
 //! each exactly once, and the manifest is rewritten with one line per input.
 
 use super::scan::{
-    blank_row, choose_scorer, classified, scan_config, scan_file, settings, summary_json, RunStats,
-    ScanArgs, Totals, ENDS_AT_CONTACT, WORKER_STACK_BYTES,
+    blank_row, choose_scorer, classified, scan_config, scan_file, settings, summary_json, Phases,
+    RunStats, ScanArgs, Totals, ENDS_AT_CONTACT, WORKER_STACK_BYTES,
 };
 use super::{Ctx, Outcome};
 use anyhow::Context;
@@ -186,8 +186,10 @@ pub fn run(ctx: &Ctx, args: &ScanArgs, shard: Shard) -> anyhow::Result<Outcome> 
         ..settings
     };
     let journal = Mutex::new(journal);
+    let phases = Mutex::new(Phases::default());
     let pb = ctx.progress(todo.len() as u64, "scanning");
     let job = Job {
+        phases: &phases,
         out: &out,
         part: &part,
         ids: &ids,
@@ -222,11 +224,14 @@ pub fn run(ctx: &Ctx, args: &ScanArgs, shard: Shard) -> anyhow::Result<Outcome> 
             .copied()
             .unwrap_or(usize::MAX)
     });
+    let clock = Instant::now();
     let tables = pool.install(|| assemble(&out, &part, &entries))?;
     let stats = RunStats {
         elapsed_s: started.elapsed().as_secs_f64(),
         n_scanned,
         jobs: pool.current_num_threads(),
+        phases: phases.into_inner().unwrap_or_else(|p| p.into_inner()),
+        write_s: clock.elapsed().as_secs_f64(),
     };
     let totals = totals_of(&tables)?;
     let mut summary = summary_json(&totals, &choice, &settings, &fault, &stats);
@@ -270,6 +275,8 @@ struct Job<'a> {
     settings: &'a mlcp_scan::ScanSettings,
     fault: &'a mlcp_fault::FaultConfig,
     journal: &'a Mutex<Journal>,
+    /// Time per phase, added up over the logs this run scans.
+    phases: &'a Mutex<Phases>,
 }
 
 impl Job<'_> {
@@ -282,6 +289,10 @@ impl Job<'_> {
         let (frames, status, error) = match kind {
             Kind::Log(_) => {
                 let r = scan_file(input, self.opts, self.scorer, self.settings, self.fault);
+                self.phases
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .add(&r.phases);
                 let status = r.row.status.clone();
                 let error = (!r.row.error.is_empty()).then(|| r.row.error.clone());
                 let frames = [

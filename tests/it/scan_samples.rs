@@ -521,8 +521,62 @@ fn outputs_carry_each_logs_wall_clock_time() {
         }
     }
     assert!(checked >= 6, "{checked} absolute times checked");
+    let traces = parquet("traces.parquet");
+    let trace_logs = strs(&traces, "log");
+    let trace_t: Vec<Option<f64>> = traces.column("t").unwrap().f64().unwrap().iter().collect();
+    let mut traced = 0;
+    for ((log, a), t) in trace_logs.iter().zip(ns(&traces, "time")).zip(trace_t) {
+        match start.get(log) {
+            Some(s) => {
+                assert_eq!(a, Some(s + (t.unwrap() * 1e9).round() as i64), "{log}");
+                traced += 1;
+            }
+            None => assert_eq!(a, None, "{log}"),
+        }
+    }
+    assert!(traced >= 10, "{traced} trace times checked");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(w.path("out/summary.json")).unwrap())
             .unwrap();
     assert_eq!(summary["schema_version"], 2);
+}
+
+/// `summary.json`'s `timing` says where the time went: every phase is there, none is negative,
+/// decoding and the pairs took some time, and for one log on one worker the phases fit in the
+/// run's wall time (with several logs in parallel they overlap: see `docs/formats.md`).
+#[test]
+fn the_summary_times_each_phase() {
+    let log =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("sample_logs/mcap/cut_in_collision_7.mcap");
+    let w = Workdir::new();
+    let o = w.run(&[
+        "-v",
+        "scan",
+        log.to_str().unwrap(),
+        "--jobs",
+        "1",
+        "--out",
+        "out",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("time per phase"), "{}", stderr(&o));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(w.path("out/summary.json")).unwrap())
+            .unwrap();
+    let t = &v["timing"];
+    let phases = t["phases_s"].as_object().expect("timing.phases_s");
+    let mut sum = 0.0;
+    for k in ["decode", "condition", "road_frame", "pairs", "events"] {
+        let x = phases[k].as_f64().unwrap_or_else(|| panic!("{k}: {t}"));
+        assert!(x >= 0.0, "{k} = {x}");
+        sum += x;
+    }
+    assert!(phases["decode"].as_f64().unwrap() > 0.0 && phases["pairs"].as_f64().unwrap() > 0.0);
+    let wall = t["elapsed_s"].as_f64().unwrap();
+    let write = t["write_s"].as_f64().unwrap();
+    assert!(write > 0.0);
+    assert!(
+        sum + write <= wall + 0.01,
+        "phases {sum} s + writing {write} s in {wall} s"
+    );
 }

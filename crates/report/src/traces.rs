@@ -121,6 +121,7 @@ mod tests {
         };
         vec![EventTrace {
             log: "a.csv".into(),
+            log_start_ns: None,
             number: 1,
             lane_width_m: 3.4,
             points: vec![p(0.0), p(0.2)],

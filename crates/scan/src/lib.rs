@@ -261,6 +261,11 @@ pub struct LogScan {
     pub n_windows: usize,
     /// Gaps longer than the conditioning's `max_gap_s` over all tracks (each splits a track).
     pub n_gaps: usize,
+    /// Wall time spent building the egos' road frames and traffic grids (s).
+    pub road_s: f64,
+    /// Wall time spent on the pairs: contacts, windows, features, scoring, alert runs, fault
+    /// (s).
+    pub pairs_s: f64,
 }
 
 impl LogScan {
@@ -364,6 +369,7 @@ pub fn scan_conditioned(
     // share it; a gap splits the pairs, not the road).
     let mut roads: Vec<Option<(RoadFrame, Traffic)>> = vec![None; tracks.len()];
     let p = &settings.proximity;
+    let clock = std::time::Instant::now();
     let built: Vec<(usize, RoadFrame, Traffic)> = egos
         .par_iter()
         .map(|&e| {
@@ -388,6 +394,8 @@ pub fn scan_conditioned(
     for (e, r, t) in built {
         roads[e] = Some((r, t));
     }
+    let road_s = clock.elapsed().as_secs_f64();
+    let clock = std::time::Instant::now();
     let scan_one =
         |batch: &mut Batch, (e, o, ego, other): &(usize, usize, ActorTrack, ActorTrack)| {
             let (road, traffic) = roads[*e].as_ref().expect("a road frame per ego");
@@ -412,6 +420,7 @@ pub fn scan_conditioned(
         let mut batch = Batch::new(nf, settings.batch_size);
         pairs.iter().map(|p| scan_one(&mut batch, p)).collect()
     };
+    let pairs_s = clock.elapsed().as_secs_f64();
     let mut events = Vec::new();
     let mut n_windows = 0;
     for (ev, n) in results {
@@ -443,6 +452,8 @@ pub fn scan_conditioned(
         n_pairs: pairs.len(),
         n_windows,
         n_gaps: c.n_gaps,
+        road_s,
+        pairs_s,
     })
 }
 

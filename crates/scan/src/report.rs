@@ -94,6 +94,8 @@ fn numbers_in_order(rows: &[LogEvent]) -> Vec<u64> {
 #[derive(Clone, Debug)]
 pub struct EventTrace {
     pub log: String,
+    /// The log's [`LogRow::start_time_ns`], for the points' absolute `time`.
+    pub log_start_ns: Option<i64>,
     pub number: u64,
     /// Lane width of the ego's road frame (m).
     pub lane_width_m: f64,
@@ -293,14 +295,16 @@ pub const TRACE_ROAD_COLUMNS: [&str; 7] = [
 ];
 
 /// The traces table (`traces.parquet`): one row per trace point — `log`, `event`, `t`, the
-/// world poses ([`TRACE_POSE_COLUMNS`]), the road poses ([`TRACE_ROAD_COLUMNS`]) and `score`
-/// (null where the window was not scored).
+/// world poses ([`TRACE_POSE_COLUMNS`]), the road poses ([`TRACE_ROAD_COLUMNS`]), `score`
+/// (null where the window was not scored) and `time` (`t` as a UTC instant, null without a log
+/// start).
 pub fn traces_frame(traces: &[EventTrace]) -> PolarsResult<DataFrame> {
     let n: usize = traces.iter().map(|t| t.points.len()).sum();
     let mut log = Vec::with_capacity(n);
     let mut event = Vec::with_capacity(n);
     let mut t = Vec::with_capacity(n);
     let mut score = Vec::with_capacity(n);
+    let mut time = Vec::with_capacity(n);
     let mut pose: Vec<Vec<f64>> = (0..10).map(|_| Vec::with_capacity(n)).collect();
     let mut road: Vec<Vec<f64>> = (0..7).map(|_| Vec::with_capacity(n)).collect();
     for tr in traces {
@@ -309,6 +313,7 @@ pub fn traces_frame(traces: &[EventTrace]) -> PolarsResult<DataFrame> {
             event.push(tr.number);
             t.push(p.t);
             score.push(p.score);
+            time.push(absolute_ns(tr.log_start_ns, p.t));
             for (k, v) in p.ego.iter().chain(&p.other).enumerate() {
                 pose[k].push(*v);
             }
@@ -336,6 +341,7 @@ pub fn traces_frame(traces: &[EventTrace]) -> PolarsResult<DataFrame> {
         cols.push(Column::new((*name).into(), v));
     }
     cols.push(Column::new("score".into(), score));
+    cols.push(timestamps("time", time)?);
     DataFrame::new_infer_height(cols)
 }
 
@@ -633,19 +639,31 @@ mod tests {
         let traces = [
             EventTrace {
                 log: "a".into(),
+                log_start_ns: Some(5_000_000_000),
                 number: 1,
                 lane_width_m: 3.5,
                 points: vec![p(0.0, None), p(0.2, Some(0.9))],
             },
             EventTrace {
                 log: "b".into(),
+                log_start_ns: None,
                 number: 2,
                 lane_width_m: 3.5,
                 points: vec![p(1.0, Some(0.1))],
             },
         ];
         let df = traces_frame(&traces).unwrap();
-        assert_eq!((df.height(), df.width()), (3, 21));
+        assert_eq!((df.height(), df.width()), (3, 22));
+        let time: Vec<Option<i64>> = df
+            .column("time")
+            .unwrap()
+            .cast(&DataType::Int64)
+            .unwrap()
+            .i64()
+            .unwrap()
+            .iter()
+            .collect();
+        assert_eq!(time, [Some(5_000_000_000), Some(5_200_000_000), None]);
         let od = df.column("other_d").unwrap().f64().unwrap().get(2);
         assert_eq!(od, Some(3.5));
         assert_eq!(df.column("score").unwrap().null_count(), 1);
