@@ -36,6 +36,7 @@ mod scan_realism;
 mod scan_samples;
 mod shell_cli;
 mod sql_cli;
+mod storage_http;
 mod storage_s3;
 mod sumo_corpus;
 mod train_cli;

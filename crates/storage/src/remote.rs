@@ -96,9 +96,14 @@ fn build_store(base: &str) -> Result<Arc<dyn ObjectStore>, StorageError> {
                 .map_err(fail)?,
         )
     } else {
+        // A plain `http://` location is the user's explicit choice (object_store refuses
+        // unencrypted URLs unless told).
+        let options =
+            object_store::ClientOptions::new().with_allow_http(base.starts_with("http://"));
         Arc::new(
             http::HttpBuilder::new()
                 .with_url(base)
+                .with_client_options(options)
                 .with_retry(retry())
                 .build()
                 .map_err(fail)?,
@@ -274,7 +279,20 @@ impl Remote {
                 return Ok(vec![m]);
             }
         }
-        let all = self.list()?;
+        let all = match self.list() {
+            Ok(all) => all,
+            // An http(s) server without WebDAV cannot list: say first that the object is missing.
+            Err(e) if !self.key.is_empty() => {
+                return Err(StorageError::new(
+                    &self.display(),
+                    format!(
+                        "no object at this key, and it cannot be listed as a prefix ({})",
+                        e.message
+                    ),
+                ))
+            }
+            Err(e) => return Err(e),
+        };
         if all.is_empty() {
             return Err(StorageError::new(
                 &self.display(),
