@@ -8,7 +8,7 @@
 # NAME is a folder of validation/sumo-holdouts/ (extra, fresh … fresh6, ordinary-fresh …
 # ordinary-fresh6), or sumo-ordinary or sumo. PYTHON is the interpreter with
 # scripts/sumo/requirements.txt installed (default: /work/venv-sumo/bin/python).
-# About 5 min per collision set and 4–6 min per 180 ordinary logs on 2 cores.
+# About 5 min per collision set and 8–12 min per 180 ordinary logs on 2 cores.
 set -eu
 cd "$(dirname "$0")/../.."
 PYTHON="${PYTHON:-/work/venv-sumo/bin/python}"

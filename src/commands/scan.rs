@@ -555,20 +555,16 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
         traces: &traces,
     };
     let out = OutDir::parse(&args.out)?;
+    // A remote --out is written to a temporary folder, then uploaded.
+    let mut tmp = None;
+    let dir = match &out {
+        OutDir::Local(d) => d.clone(),
+        OutDir::Remote(_) => tmp.insert(TempDir::new("scan-out")?).path().to_path_buf(),
+    };
     // The write time is measured on the tables, so summary.json gives the time of every file
     // but itself.
     let clock = Instant::now();
-    let tmp = match &out {
-        OutDir::Local(dir) => {
-            write_tables(dir, &tables)?;
-            None
-        }
-        OutDir::Remote(_) => {
-            let tmp = TempDir::new("scan-out")?;
-            write_tables(tmp.path(), &tables)?;
-            Some(tmp)
-        }
-    };
+    write_tables(&dir, &tables)?;
     stats.write_s = clock.elapsed().as_secs_f64();
     log::info!(
         "time per phase (s, summed over the logs): decode {:.3}, conditioning {:.3}, road frame {:.3}, pairs {:.3}, events {:.3}; writing {:.3}; wall {:.3}",
@@ -579,13 +575,6 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
         phases.events,
         stats.write_s,
         elapsed
-    );
-    let dir = tmp.as_ref().map_or_else(
-        || match &out {
-            OutDir::Local(d) => d.clone(),
-            OutDir::Remote(_) => unreachable!("remote outputs are written to a temporary folder"),
-        },
-        |t| t.path().to_path_buf(),
     );
     write_summary(&dir, &tables, &choice, &settings, &fault, &stats)?;
     if tmp.is_some() {

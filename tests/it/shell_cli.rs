@@ -120,26 +120,6 @@ fn warnings_do_not_garble_the_progress_bar() {
         text.contains("scanning ["),
         "no progress bar was drawn: {text:?}"
     );
-    let strip = |s: &str| {
-        let mut out = String::new();
-        let mut chars = s.chars().peekable();
-        while let Some(c) = chars.next() {
-            if c == '\u{1b}' {
-                // CSI: ESC [ parameters final-byte.
-                if chars.peek() == Some(&'[') {
-                    chars.next();
-                    for d in chars.by_ref() {
-                        if d.is_ascii_alphabetic() {
-                            break;
-                        }
-                    }
-                }
-                continue;
-            }
-            out.push(c);
-        }
-        out
-    };
     let mut warnings = 0;
     for line in text.split('\n') {
         let Some(at) = line.find("WARN") else {
@@ -149,9 +129,9 @@ fn warnings_do_not_garble_the_progress_bar() {
         // What precedes the warning on its line, after the last clear-line sequence.
         let before = &line[..at];
         let before = before.rsplit("\u{1b}[2K").next().unwrap_or(before);
-        let before = strip(before);
+        let before = console::strip_ansi_codes(before);
         assert!(
-            before.trim_start_matches('\r').is_empty() || before == "[",
+            before.trim_start_matches('\r').is_empty() || before.as_ref() == "[",
             "a warning shares a line with the bar: {line:?}"
         );
     }
