@@ -7,7 +7,7 @@ use anyhow::Context;
 use mlcp_fault::FaultConfig;
 use mlcp_ingest::ReadOptions;
 use mlcp_model::{Mlcp, ModelSource};
-use mlcp_query::plot::write_plot;
+use mlcp_query::plot::{pre_crash_path, write_plot, write_pre_crash_plot};
 use mlcp_query::render::render;
 use mlcp_query::{query, QuerySettings, Selection};
 use mlcp_scan::Policy;
@@ -172,6 +172,15 @@ pub fn run(ctx: &Ctx, args: &QueryArgs) -> anyhow::Result<Outcome> {
     if let Some(p) = &args.plot {
         write_plot(&report, p)?;
         ctx.note(format!("plot in {}", p.display()));
+        if let Some(rec) = &report.pre_crash {
+            let pc = pre_crash_path(p);
+            let title = format!(
+                "{}: the {:.0} s before the impact at {:.2} s",
+                report.log, rec.record_s, rec.impact_t
+            );
+            write_pre_crash_plot(rec, &title, &pc)?;
+            ctx.note(format!("pre-crash record plot in {}", pc.display()));
+        }
     }
     Ok(Outcome {
         findings: report.collision.is_some() || !report.events.is_empty(),

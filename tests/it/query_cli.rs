@@ -171,6 +171,87 @@ fn event_mode_follows_the_scan_numbering() {
     );
 }
 
+/// A collision's query gives the impact, the 5-s pre-crash record of both vehicles (recorded and
+/// conditioned) and the braking grid; `--plot` writes the record's figure beside the plot.
+#[test]
+fn a_collision_has_its_impact_pre_crash_record_and_braking_grid() {
+    let sm = Samples::new();
+    let rel = "csv/ego_rear_end_9.csv";
+    let r = sm.json(&[&sm.log(rel), "--collision", "1"]);
+    let c = &r["collision"];
+    let (ego_v, closing) = (
+        c["ego_speed_mps"].as_f64().unwrap(),
+        c["closing_speed_mps"].as_f64().unwrap(),
+    );
+    assert!(
+        ego_v > 5.0 && closing > 5.0 && closing <= ego_v + 0.5,
+        "{c}"
+    );
+    let p = &r["pre_crash"];
+    let vehicles = p["vehicles"].as_array().unwrap();
+    assert_eq!(vehicles.len(), 2, "{p}");
+    let tc = p["impact_t"].as_f64().unwrap();
+    for v in vehicles {
+        let rows = v["rows"].as_array().unwrap();
+        // Every sample of the 5 s before the impact, at the log's rate.
+        let dt = rows[1]["t"].as_f64().unwrap() - rows[0]["t"].as_f64().unwrap();
+        let n = (5.0 / dt).round() as usize;
+        assert!(
+            rows.len() + 2 >= n && rows.len() <= n + 1,
+            "{} rows at {dt} s",
+            rows.len()
+        );
+        for row in rows {
+            let dt = row["t_to_impact_s"].as_f64().unwrap();
+            assert!((-5.0 - 1e-9..0.0).contains(&dt), "{row}");
+            assert!(row["raw_speed_mps"].as_f64().is_some(), "{row}");
+        }
+        let last = rows.last().unwrap();
+        assert!(
+            (last["speed_mps"].as_f64().unwrap() - last["raw_speed_mps"].as_f64().unwrap()).abs()
+                < 0.5,
+            "{last}"
+        );
+    }
+    // The ego brakes in the record (the sample log's inattentive ego brakes late).
+    assert!(vehicles[0]["braking_onset_t"]
+        .as_f64()
+        .is_some_and(|t| t < tc));
+    let grid = r["counterfactuals"]["braking_grid"].as_array().unwrap();
+    assert_eq!(grid.len(), 9);
+    let recorded = r["counterfactuals"]["braking"]["recorded_speed_at_collision_mps"]
+        .as_f64()
+        .unwrap();
+    for g in grid {
+        assert!(
+            g["braking_speed_at_collision_mps"].as_f64().unwrap() <= recorded + 0.1,
+            "{g}"
+        );
+    }
+    let text = stdout(&sm.query(&[&sm.log(rel), "--collision", "1"]));
+    assert!(
+        text.contains("pre-crash record") && text.contains("braking grid"),
+        "{text}"
+    );
+    let w = &sm.w;
+    let o = w.run(&[
+        "-q",
+        "query",
+        &sm.log(rel),
+        "--collision",
+        "1",
+        "--plot",
+        "crash.svg",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(w.path("crash.precrash.svg")).unwrap();
+    assert!(
+        svg.contains("time to impact") && svg.contains("yaw rate"),
+        "{}",
+        &svg[..200]
+    );
+}
+
 #[test]
 fn plots_are_written_as_png_and_svg() {
     let sm = Samples::new();

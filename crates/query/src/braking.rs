@@ -4,6 +4,14 @@
 //! deceleration with the wheels straight; every other actor keeps its recorded motion (up to its
 //! contact with the ego, then extrapolated, see [`super::kin`]). Reports whether and when the
 //! boxes still touch (the scanner's contact check).
+//!
+//! Braking earlier adds to what the driver did, never takes away: at every moment before the
+//! recorded contact the counterfactual ego decelerates at least as hard as the recorded one
+//! (the conditioned track's deceleration along its heading, smoothed from pre-impact samples
+//! only), and at least at the stated deceleration once that is reached (the jerk limit ramps
+//! only the stated braking; the driver's own braking is taken as recorded). So the
+//! counterfactual ego is never faster than the recorded one, and never reaches the recorded
+//! contact sooner.
 
 use super::kin::{contact, min_separation, params_for, resample, sample_of, vehicle_state};
 use super::kin::{OwnedTrack, EXACT_WITHIN_M, GRID_STEP_S};
@@ -48,6 +56,7 @@ pub struct BrakingCounterfactual {
 }
 
 /// The inputs of the braking counterfactual.
+#[derive(Clone)]
 pub struct BrakingInput<'a> {
     pub ego: ActorTrack<'a>,
     /// Every other actor with its usable end (its recorded contact with the ego, or its end).
@@ -56,6 +65,12 @@ pub struct BrakingInput<'a> {
     pub alert_other_id: u64,
     pub collision_t: f64,
     pub collision_other_id: u64,
+    /// The recorded motion is the driver's until here (s): the last sample before a recorded
+    /// impact, else the contact.
+    pub recorded_until_t: f64,
+    /// The ego's speed just before the contact (m/s), from the pre-impact motion, when known
+    /// (the recorded track interpolated at the contact may already hold some of the crash).
+    pub recorded_impact_speed_mps: Option<f64>,
     pub delay_s: f64,
     pub decel_mps2: f64,
     /// The grid starts here (the window start).
@@ -69,8 +84,25 @@ const MAX_HORIZON_S: f64 = 15.0;
 /// Time the counterfactual keeps running after the ego stops (s).
 const AFTER_STOP_S: f64 = 1.0;
 
-/// The ego's braking track: recorded up to `t_b`, then braking at `decel` until `t1`.
-pub fn braking_ego(ego: &ActorTrack, t0: f64, t_b: f64, decel: f64, t1: f64) -> OwnedTrack {
+/// The recorded ego's deceleration along its heading at `t` (m/s², positive = braking; 0
+/// outside its track or from `until` on, the recorded contact: what follows is the crash).
+fn recorded_decel(ego: &ActorTrack, t: f64, until: f64) -> f64 {
+    if t >= until {
+        return 0.0;
+    }
+    ego.at(t).map_or(0.0, |s| (-vehicle_state(&s).a).max(0.0))
+}
+
+/// The ego's braking track: recorded up to `t_b`, then braking at `decel`, or harder where the
+/// recorded ego braked harder before `until` (the recorded contact), until `t1`.
+pub fn braking_ego(
+    ego: &ActorTrack,
+    t0: f64,
+    t_b: f64,
+    decel: f64,
+    until: f64,
+    t1: f64,
+) -> OwnedTrack {
     let mut out = OwnedTrack::new(ego.actor_id, ego.role);
     // Recorded up to t_b (no extrapolation: the grid ends there too).
     resample(ego, (t0, t_b), t_b, (1.0, 0.0), &mut out);
@@ -84,7 +116,24 @@ pub fn braking_ego(ego: &ActorTrack, t0: f64, t_b: f64, decel: f64, t1: f64) -> 
     let mut from = t_b;
     while t + GRID_STEP_S <= t1 + 1e-9 {
         let next = t + GRID_STEP_S;
-        st.step(&p, -decel, 0.0, next - from);
+        let driver = recorded_decel(ego, 0.5 * (from + next), until);
+        if -st.a < driver {
+            st.a = -driver;
+        }
+        st.step(&p, -decel.max(driver), 0.0, next - from);
+        // Never faster than the recorded ego before its contact: the smoothed acceleration
+        // integrated does not always lose the speed the smoothed velocity shows.
+        if next < until {
+            if let Some(r) = ego.at(next) {
+                let v_rec = vehicle_state(&r).v;
+                if st.v > v_rec {
+                    let k = if st.v > 0.0 { v_rec / st.v } else { 0.0 };
+                    st.v = v_rec;
+                    st.vx *= k;
+                    st.vy *= k;
+                }
+            }
+        }
         out.push(&sample_of(&st, &start, next));
         from = next;
         t = next;
@@ -102,7 +151,14 @@ pub fn braking_counterfactual(inp: &BrakingInput) -> BrakingCounterfactual {
     let v_b = inp.ego.at(t_b).map(|s| speed(&s)).unwrap_or(0.0);
     let t1 = t_b + (v_b / inp.decel_mps2 + AFTER_STOP_S).min(MAX_HORIZON_S);
     let t1 = t1.max(inp.collision_t + GRID_STEP_S);
-    let ego = braking_ego(&inp.ego, inp.t0, t_b, inp.decel_mps2, t1);
+    let ego = braking_ego(
+        &inp.ego,
+        inp.t0,
+        t_b,
+        inp.decel_mps2,
+        inp.recorded_until_t,
+        t1,
+    );
     let mut others: Vec<OwnedTrack> = Vec::with_capacity(inp.others.len());
     for (tr, usable) in &inp.others {
         let mut o = OwnedTrack::new(tr.actor_id, tr.role);
@@ -144,11 +200,12 @@ pub fn braking_counterfactual(inp: &BrakingInput) -> BrakingCounterfactual {
         recorded_decel_at_brake_mps2: inp.ego.at(t_b).map(|s| -vehicle_state(&s).a).unwrap_or(0.0),
         recorded_collision_t: inp.collision_t,
         recorded_other_id: inp.collision_other_id,
-        recorded_speed_at_collision_mps: inp
-            .ego
-            .at(inp.collision_t)
-            .map(|s| speed(&s))
-            .unwrap_or(0.0),
+        recorded_speed_at_collision_mps: inp.recorded_impact_speed_mps.unwrap_or_else(|| {
+            inp.ego
+                .at(inp.collision_t)
+                .map(|s| speed(&s))
+                .unwrap_or(0.0)
+        }),
         braking_speed_at_collision_mps: ev.at(inp.collision_t).map(|s| speed(&s)).unwrap_or(0.0),
         collision_t: first.map(|f| f.0),
         collision_with: first.map(|f| f.1.actor_id),
@@ -166,6 +223,61 @@ pub fn braking_counterfactual(inp: &BrakingInput) -> BrakingCounterfactual {
             .map(|i| [ego.t[i], ego.x[i], ego.y[i]])
             .collect(),
     }
+}
+
+/// One cell of the grid of braking counterfactuals.
+#[derive(Clone, Debug, Serialize)]
+pub struct BrakingCell {
+    pub decel_mps2: f64,
+    pub delay_s: f64,
+    pub avoided: bool,
+    pub collision_t: Option<f64>,
+    /// Relative speed at the counterfactual contact (m/s), if it still collides.
+    pub impact_speed_mps: Option<f64>,
+    /// The share of the recorded impact's relative kinetic energy the earlier braking takes
+    /// away: 1 − (counterfactual impact speed / recorded impact speed)², 1 when avoided.
+    pub energy_saved: Option<f64>,
+    /// The ego's speed at the recorded contact time, recorded and braking (m/s).
+    pub braking_speed_at_collision_mps: f64,
+}
+
+/// The decelerations (m/s²) and reaction delays (s) of the counterfactual grid.
+pub const GRID_DECELS_MPS2: [f64; 3] = [4.0, 6.0, 8.0];
+pub const GRID_DELAYS_S: [f64; 3] = [0.5, 1.0, 1.5];
+
+/// The braking counterfactual for every deceleration and delay of the grid, the recorded
+/// impact speed `recorded_impact_mps` (relative speed at the recorded contact) for the energy
+/// share.
+pub fn braking_grid(inp: &BrakingInput, recorded_impact_mps: Option<f64>) -> Vec<BrakingCell> {
+    use rayon::prelude::*;
+    let cells: Vec<(f64, f64)> = GRID_DECELS_MPS2
+        .iter()
+        .flat_map(|&a| GRID_DELAYS_S.iter().map(move |&d| (a, d)))
+        .collect();
+    cells
+        .par_iter()
+        .map(|&(decel, delay)| {
+            let r = braking_counterfactual(&BrakingInput {
+                decel_mps2: decel,
+                delay_s: delay,
+                ..inp.clone()
+            });
+            let energy_saved = match (r.avoided, r.impact_speed_mps, recorded_impact_mps) {
+                (true, _, _) => Some(1.0),
+                (false, Some(v), Some(v0)) if v0 > 0.0 => Some(1.0 - (v / v0).powi(2)),
+                _ => None,
+            };
+            BrakingCell {
+                decel_mps2: decel,
+                delay_s: delay,
+                avoided: r.avoided,
+                collision_t: r.collision_t,
+                impact_speed_mps: r.impact_speed_mps,
+                energy_saved,
+                braking_speed_at_collision_mps: r.braking_speed_at_collision_mps,
+            }
+        })
+        .collect()
 }
 
 fn drop_front(tr: &mut OwnedTrack, k: usize) {
@@ -209,6 +321,8 @@ mod tests {
             alert_other_id: 1,
             collision_t: tc,
             collision_other_id: 1,
+            recorded_until_t: tc,
+            recorded_impact_speed_mps: None,
             delay_s: 0.5,
             decel_mps2: 4.0,
             t0: 0.0,
@@ -243,5 +357,75 @@ mod tests {
         let v = r.impact_speed_mps.unwrap();
         assert!(v > 5.5 && v < 8.5, "{r:?}");
         assert_eq!(r.collision_with, Some(1));
+    }
+
+    /// The recorded ego brakes at 6 m/s² from 1 s before contact (and still hits); braking at
+    /// 4 m/s² from later never makes it faster than it was at the recorded contact, nor reach
+    /// the contact sooner, on any cell of the grid.
+    #[test]
+    fn earlier_braking_never_brakes_less_than_the_driver() {
+        let probe = frame(
+            &[
+                Script::new(0, 0.0, 0.0, 25.0),
+                Script::new(1, 40.0, 0.0, 10.0),
+            ],
+            0.05,
+            12.0,
+        );
+        let free = mlcp_scan::collision::first_contact(
+            &probe.track(0).unwrap(),
+            &probe.track(1).unwrap(),
+            0.05,
+        )
+        .unwrap();
+        let f = frame(
+            &[
+                Script::new(0, 0.0, 0.0, 25.0).brake(free - 1.0, 6.0),
+                Script::new(1, 40.0, 0.0, 10.0),
+            ],
+            0.05,
+            12.0,
+        );
+        let (e, o) = (f.track(0).unwrap(), f.track(1).unwrap());
+        let tc = mlcp_scan::collision::first_contact(&e, &o, 0.05).expect("still a collision");
+        let input = BrakingInput {
+            ego: e,
+            others: vec![(o, tc)],
+            alert_t: tc - 0.9,
+            alert_other_id: 1,
+            collision_t: tc,
+            collision_other_id: 1,
+            recorded_until_t: tc,
+            recorded_impact_speed_mps: None,
+            delay_s: 0.5,
+            decel_mps2: 4.0,
+            t0: 0.0,
+            axis: (1.0, 0.0),
+        };
+        let r = braking_counterfactual(&input);
+        assert!(
+            r.braking_speed_at_collision_mps <= r.recorded_speed_at_collision_mps + 1e-6,
+            "{r:?}"
+        );
+        assert!(r.collision_t.is_none_or(|t| t >= tc - 1e-6), "{r:?}");
+        let grid = braking_grid(&input, Some(10.0));
+        assert_eq!(grid.len(), 9);
+        for c in &grid {
+            assert!(
+                c.braking_speed_at_collision_mps <= r.recorded_speed_at_collision_mps + 1e-6,
+                "{c:?}"
+            );
+            assert!(c.collision_t.is_none_or(|t| t >= tc - 1e-6), "{c:?}");
+        }
+        // Harder and earlier braking saves more.
+        let cell = |a: f64, d: f64| {
+            grid.iter()
+                .find(|c| c.decel_mps2 == a && c.delay_s == d)
+                .unwrap()
+        };
+        assert!(
+            cell(8.0, 0.5).energy_saved.unwrap() >= cell(4.0, 1.5).energy_saved.unwrap(),
+            "{grid:?}"
+        );
     }
 }

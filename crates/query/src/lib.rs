@@ -24,6 +24,7 @@ pub mod braking;
 pub mod kin;
 pub mod perturb;
 pub mod plot;
+pub mod precrash;
 pub mod render;
 pub mod report;
 pub mod run;

@@ -30,13 +30,24 @@ const GREY: RGBColor = RGBColor(150, 150, 150);
 
 /// Writes the plot to `path` (`.png` or `.svg`).
 pub fn write_plot(report: &QueryReport, path: &Path) -> Result<(), PlotError> {
+    write_with(path, SIZE, |a| draw(a, report), |a| draw(a, report))
+}
+
+/// Draws a figure of `size` into `path` by its extension: `png` with `bitmap`, `svg` with
+/// `svg` (the same drawing, one per backend type).
+fn write_with(
+    path: &Path,
+    size: (u32, u32),
+    bitmap: impl FnOnce(DrawingArea<BitMapBackend, Shift>) -> Res,
+    svg: impl FnOnce(DrawingArea<SVGBackend, Shift>) -> Res,
+) -> Result<(), PlotError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     let res = match ext.as_deref() {
-        Some("png") => draw(mlcp_plot::bitmap(path, SIZE).into_drawing_area(), report),
-        Some("svg") => draw(mlcp_plot::svg(path, SIZE).into_drawing_area(), report),
+        Some("png") => bitmap(mlcp_plot::bitmap(path, size).into_drawing_area()),
+        Some("svg") => svg(mlcp_plot::svg(path, size).into_drawing_area()),
         _ => {
             return Err(PlotError::Extension {
                 path: path.to_path_buf(),
@@ -366,4 +377,133 @@ fn birds_eye<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, rep: &QueryRepor
             });
     }
     draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, None).map_err(e)
+}
+
+/// The path of the pre-crash figure beside a `--plot` path: `crash.png` → `crash.precrash.png`.
+pub fn pre_crash_path(plot: &Path) -> std::path::PathBuf {
+    let stem = plot.file_stem().and_then(|s| s.to_str()).unwrap_or("query");
+    let ext = plot.extension().and_then(|s| s.to_str()).unwrap_or("png");
+    plot.with_file_name(format!("{stem}.precrash.{ext}"))
+}
+
+/// Writes the pre-crash record ([`super::precrash`]) as four panels over the time to impact:
+/// speed, acceleration along the heading, yaw rate and position in the lane, both vehicles
+/// (the ego black, the other red), conditioned solid and recorded dashed.
+pub fn write_pre_crash_plot(
+    rec: &super::precrash::PreCrashRecord,
+    title: &str,
+    path: &Path,
+) -> Result<(), PlotError> {
+    write_with(
+        path,
+        (1100, 1200),
+        |a| draw_pre_crash(a, rec, title),
+        |a| draw_pre_crash(a, rec, title),
+    )
+}
+
+type Pick = fn(&super::precrash::PreCrashRow) -> (Option<f64>, Option<f64>);
+
+fn draw_pre_crash<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    rec: &super::precrash::PreCrashRecord,
+    title: &str,
+) -> Res {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
+    let panels: [(&str, Pick); 4] = [
+        ("speed (m/s)", |r| {
+            (Some(r.speed_mps), Some(r.raw_speed_mps))
+        }),
+        ("acceleration along heading (m/s²)", |r| {
+            (Some(r.accel_mps2), r.raw_accel_mps2)
+        }),
+        ("yaw rate (rad/s)", |r| {
+            (r.yaw_rate_radps, r.raw_yaw_rate_radps)
+        }),
+        ("offset from lane centre (m, + left)", |r| {
+            (Some(r.lane_offset_m), Some(r.raw_lane_offset_m))
+        }),
+    ];
+    let areas = root.split_evenly((4, 1));
+    let t0 = -rec.record_s;
+    for (k, (area, (label, pick))) in areas.iter().zip(panels).enumerate() {
+        let vals: Vec<f64> = rec
+            .vehicles
+            .iter()
+            .flat_map(|v| v.rows.iter())
+            .flat_map(|r| {
+                let (a, b) = pick(r);
+                [a, b]
+            })
+            .flatten()
+            .filter(|v| v.is_finite())
+            .collect();
+        let (lo, hi) = vals
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
+        let (lo, hi) = if lo.is_finite() && hi > lo {
+            let pad = 0.08 * (hi - lo);
+            (lo - pad, hi + pad)
+        } else if lo.is_finite() {
+            (lo - 1.0, lo + 1.0)
+        } else {
+            (-1.0, 1.0)
+        };
+        let mut chart = ChartBuilder::on(area)
+            .margin(8)
+            .x_label_area_size(35)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..0.0, lo..hi)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("time to impact (s)")
+            .y_desc(label)
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(e)?;
+        for (i, v) in rec.vehicles.iter().enumerate() {
+            let c = if i == 0 { BLACK } else { FOCUS };
+            let who = if i == 0 { "ego" } else { "actor" };
+            let cond: Vec<(f64, f64)> = v
+                .rows
+                .iter()
+                .filter_map(|r| pick(r).0.map(|y| (r.t_to_impact_s, y)))
+                .collect();
+            let raw: Vec<(f64, f64)> = v
+                .rows
+                .iter()
+                .filter_map(|r| pick(r).1.map(|y| (r.t_to_impact_s, y)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(cond, c.stroke_width(2)))
+                .map_err(e)?
+                .label(format!("{who} {} conditioned", v.actor_id))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart
+                .draw_series(DashedLineSeries::new(raw, 5, 4, c.mix(0.7).stroke_width(1)))
+                .map_err(e)?
+                .label(format!("{who} {} recorded", v.actor_id))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.mix(0.7)));
+            if let Some(t) = v.braking_onset_t {
+                let x = t - rec.impact_t;
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        [(x, lo), (x, hi)],
+                        3,
+                        3,
+                        c.mix(0.4).stroke_width(1),
+                    ))
+                    .map_err(e)?;
+            }
+        }
+        if k == 0 {
+            draw_legend(&mut chart, SeriesLabelPosition::LowerLeft, None).map_err(e)?;
+        }
+    }
+    root.present().map_err(e)
 }

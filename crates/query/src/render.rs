@@ -85,8 +85,20 @@ fn headline(r: &QueryReport, out: &mut String) {
         Some(c) => {
             let _ = writeln!(
                 out,
-                "collision: t = {:.3} s with actor {}, closing at {:.1} m/s (ego {:.1} m/s, actor {:.1} m/s)",
-                c.t, c.other_id, c.impact_speed_mps, c.ego_speed_mps, c.other_speed_mps
+                "collision: t = {:.3} s with actor {}, relative speed {:.1} m/s, closing at {:.1} m/s (ego {:.1} m/s, actor {:.1} m/s just before)",
+                c.t, c.other_id, c.impact_speed_mps, c.closing_speed_mps, c.ego_speed_mps, c.other_speed_mps
+            );
+            let dv = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} m/s"));
+            let _ = writeln!(
+                out,
+                "  delta-v across the impact: ego {}, actor {}{}",
+                dv(c.ego_delta_v_mps),
+                dv(c.other_delta_v_mps),
+                if c.recorded_impact {
+                    ""
+                } else {
+                    " (no recorded impact: the boxes touch only when smoothed or interpolated)"
+                }
             );
         }
         None => {
@@ -237,6 +249,110 @@ fn summary_line(a: &ActorTimeline) -> String {
     )
 }
 
+/// The pre-crash record, every 0.5 s (all samples in `--json`).
+fn pre_crash(r: &QueryReport, out: &mut String) {
+    let Some(p) = &r.pre_crash else { return };
+    let _ = writeln!(
+        out,
+        "\npre-crash record ({:.0} s before the impact at {:.3} s; conditioned | recorded; braking = decel ≥ {} m/s²):",
+        p.record_s,
+        p.impact_t,
+        super::precrash::BRAKING_DECEL_MPS2
+    );
+    for v in &p.vehicles {
+        let who = if v.actor_id == r.ego_id {
+            "ego"
+        } else {
+            "actor"
+        };
+        let _ = writeln!(
+            out,
+            "  {who} {}: braking {}{}",
+            v.actor_id,
+            v.braking_onset_t
+                .map_or("never in the record".to_string(), |t| format!(
+                    "from {t:.2} s ({:.2} s before the impact)",
+                    p.impact_t - t
+                )),
+            if v.braking_at_impact {
+                ", still braking at the impact"
+            } else {
+                ""
+            }
+        );
+        let _ = writeln!(
+            out,
+            "    {:>6} {:>13} {:>15} {:>15} {:>13} {:>5}",
+            "t−tc s", "speed m/s", "accel m/s²", "yaw rate rad/s", "in lane m", "brake"
+        );
+        let f1 = |x: Option<f64>, p: usize| x.map_or("–".to_string(), |v| format!("{v:.p$}"));
+        let mut next = f64::NEG_INFINITY;
+        let n = v.rows.len();
+        for (i, row) in v.rows.iter().enumerate() {
+            if row.t_to_impact_s + 1e-6 < next && i + 1 != n {
+                continue;
+            }
+            next = (row.t_to_impact_s / 0.5).floor() * 0.5 + 0.5;
+            let _ = writeln!(
+                out,
+                "    {:>6.2} {:>13} {:>15} {:>15} {:>13} {:>5}",
+                row.t_to_impact_s,
+                format!("{:.1} | {:.1}", row.speed_mps, row.raw_speed_mps),
+                format!("{:.1} | {}", row.accel_mps2, f1(row.raw_accel_mps2, 1)),
+                format!(
+                    "{} | {}",
+                    f1(row.yaw_rate_radps, 2),
+                    f1(row.raw_yaw_rate_radps, 2)
+                ),
+                format!("{:.2} | {:.2}", row.lane_offset_m, row.raw_lane_offset_m),
+                if row.braking { "yes" } else { "" }
+            );
+        }
+    }
+}
+
+/// The grid of braking counterfactuals: one row per deceleration, one column per delay.
+fn braking_grid(cells: &[super::braking::BrakingCell], out: &mut String) {
+    if cells.is_empty() {
+        return;
+    }
+    let mut delays: Vec<f64> = cells.iter().map(|c| c.delay_s).collect();
+    delays.sort_by(f64::total_cmp);
+    delays.dedup();
+    let mut decels: Vec<f64> = cells.iter().map(|c| c.decel_mps2).collect();
+    decels.sort_by(f64::total_cmp);
+    decels.dedup();
+    let _ = writeln!(
+        out,
+        "    braking grid (never less than the ego's recorded braking; cell: avoided, or impact speed m/s and share of impact energy saved):"
+    );
+    let head: Vec<String> = delays
+        .iter()
+        .map(|d| format!("{:>18}", format!("+{d:.1} s")))
+        .collect();
+    let _ = writeln!(out, "    {:>10}{}", "", head.join(""));
+    for a in decels {
+        let row: Vec<String> = delays
+            .iter()
+            .map(|&d| {
+                let c = cells.iter().find(|c| c.decel_mps2 == a && c.delay_s == d);
+                let text = match c {
+                    Some(c) if c.avoided => "avoided".to_string(),
+                    Some(c) => format!(
+                        "{} m/s, {}",
+                        opt(c.impact_speed_mps, 1),
+                        c.energy_saved
+                            .map_or("–".into(), |e| format!("{:.0} %", 100.0 * e))
+                    ),
+                    None => "–".into(),
+                };
+                format!("{text:>18}")
+            })
+            .collect();
+        let _ = writeln!(out, "    {:>10}{}", format!("{a:.0} m/s²"), row.join(""));
+    }
+}
+
 fn counterfactuals(r: &QueryReport, out: &mut String) {
     let Some(c) = &r.counterfactuals else { return };
     let _ = writeln!(out, "\ncounterfactuals — {}", c.label);
@@ -276,6 +392,7 @@ fn counterfactuals(r: &QueryReport, out: &mut String) {
                 b.recorded_speed_at_collision_mps,
                 b.ego_stop_t.map(|t| format!("; stopped at {t:.2} s")).unwrap_or_default()
             );
+            braking_grid(&c.braking_grid, out);
         }
         (None, Some(why)) => {
             let _ = writeln!(
@@ -363,6 +480,7 @@ pub fn render(r: &QueryReport) -> String {
             let _ = writeln!(out, "{}", summary_line(a));
         }
     }
+    pre_crash(r, &mut out);
     counterfactuals(r, &mut out);
     for n in &r.notes {
         let _ = writeln!(out, "note: {n}");

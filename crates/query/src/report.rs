@@ -151,10 +151,22 @@ pub struct ActorTimeline {
 pub struct CollisionInfo {
     pub t: f64,
     pub other_id: u64,
+    /// Each vehicle's speed (m/s) and heading (rad) just before the contact: at a recorded
+    /// impact its last sample before it, smoothed from pre-impact samples only
+    /// (`mlcp_scan::contact::ImpactFigures`).
     pub ego_speed_mps: f64,
     pub other_speed_mps: f64,
-    /// Closing speed at contact (m/s).
+    pub ego_heading_rad: f64,
+    pub other_heading_rad: f64,
+    /// The magnitude of the relative velocity just before the contact (m/s).
     pub impact_speed_mps: f64,
+    /// How fast the centres approached each other just before it (m/s).
+    pub closing_speed_mps: f64,
+    /// |velocity after − before| across the impact (m/s), from the post-impact motion.
+    pub ego_delta_v_mps: Option<f64>,
+    pub other_delta_v_mps: Option<f64>,
+    /// Whether the figures come from a recorded impact (the tracks split there).
+    pub recorded_impact: bool,
 }
 
 /// When the alert fired.
@@ -189,6 +201,8 @@ pub struct Counterfactuals {
     /// Always "kinematic estimate …": what these numbers are and are not.
     pub label: String,
     pub braking: Option<BrakingCounterfactual>,
+    /// The braking counterfactual over decelerations 4, 6, 8 m/s² and delays 0.5, 1.0, 1.5 s.
+    pub braking_grid: Vec<super::braking::BrakingCell>,
     pub braking_skipped: Option<String>,
     pub perturbation: Option<PerturbationCounterfactual>,
     pub perturbation_skipped: Option<String>,
@@ -225,6 +239,8 @@ pub struct QueryReport {
     /// Alerts and collisions of the ego in and around the window (scan of the cut log).
     pub events: Vec<Event>,
     pub collision: Option<CollisionInfo>,
+    /// The 5 s before the collision, both vehicles, recorded and conditioned (EDR-style).
+    pub pre_crash: Option<PreCrashRecord>,
     pub alert: Option<AlertInfo>,
     pub fault: Option<FaultInfo>,
     pub counterfactuals: Option<Counterfactuals>,
@@ -237,4 +253,48 @@ impl QueryReport {
         let id = self.focus_id?;
         self.actors.iter().find(|a| a.actor_id == id)
     }
+}
+
+/// The pre-crash record of a collision ([`super::precrash`]).
+/// One sample of the record.
+#[derive(Clone, Debug, Serialize)]
+pub struct PreCrashRow {
+    /// Log time (s) and time to the impact (s, negative before it).
+    pub t: f64,
+    pub t_to_impact_s: f64,
+    /// Speed (m/s): conditioned, and as recorded.
+    pub speed_mps: f64,
+    pub raw_speed_mps: f64,
+    /// Acceleration along the heading (m/s², negative braking): conditioned, and differenced
+    /// from the recorded speeds (central differences; `None` at the ends).
+    pub accel_mps2: f64,
+    pub raw_accel_mps2: Option<f64>,
+    /// Yaw rate (rad/s, + left), differenced from the conditioned and from the recorded headings.
+    pub yaw_rate_radps: Option<f64>,
+    pub raw_yaw_rate_radps: Option<f64>,
+    /// Lateral position (m, + left) from the centre of the lane the vehicle is in, on the ego's
+    /// road frame's lane grid: conditioned, and as recorded.
+    pub lane_offset_m: f64,
+    pub raw_lane_offset_m: f64,
+    /// Conditioned deceleration ≥ [`super::precrash::BRAKING_DECEL_MPS2`].
+    pub braking: bool,
+}
+
+/// One vehicle's record.
+#[derive(Clone, Debug, Serialize)]
+pub struct PreCrashVehicle {
+    pub actor_id: u64,
+    /// The start of the last braking run in the record (s), if it brakes.
+    pub braking_onset_t: Option<f64>,
+    /// Whether it is still braking at its last sample before the impact.
+    pub braking_at_impact: bool,
+    pub rows: Vec<PreCrashRow>,
+}
+
+/// The record of both vehicles, the ego's first.
+#[derive(Clone, Debug, Serialize)]
+pub struct PreCrashRecord {
+    pub impact_t: f64,
+    pub record_s: f64,
+    pub vehicles: Vec<PreCrashVehicle>,
 }

@@ -2,7 +2,7 @@
 //! collision, alert and fault decision, and run the counterfactuals (see the module docs of
 //! [`super`]).
 
-use super::braking::{braking_counterfactual, BrakingInput};
+use super::braking::{braking_counterfactual, braking_grid, BrakingInput};
 use super::perturb::{PerturbScene, BASE_LEAD_S};
 use super::report::*;
 use super::search::perturbation_counterfactual;
@@ -10,6 +10,7 @@ use super::select::choose;
 use super::timeline::{actor_timeline, ego_timeline, is_nearby, off_grid, RoadFrame, TimelineCtx};
 use super::{QueryError, QuerySettings};
 use mlcp_fault::{attribute_span, FaultVerdict, Party};
+use mlcp_features::condition::impact::Impact;
 use mlcp_features::condition::{condition_frame, Conditioned};
 use mlcp_features::Traffic;
 use mlcp_frame::{ActorTrack, TrajectoryFrame};
@@ -97,8 +98,10 @@ pub fn query(
             .sum(),
         frame: cut_frame,
         max_gap_s: whole.max_gap_s,
+        impacts: whole.impacts.clone(),
     };
     let scan = scan_conditioned(&cut, scorer, &settings, &s.fault)?;
+    let raw_cut = cut.raw.clone();
     let cut = cut.frame;
     let threshold = mlcp_scan::alert_level(scorer, s.scan.threshold);
     let r = timing.step_s;
@@ -177,9 +180,38 @@ pub fn query(
         ));
     }
     let fault = fault_info(collision_ev, alert_ev, focus, &ego, &others, (w0, w1), s);
+    let collision = collision_ev.and_then(|e| collision_info(e, &ego, &others, &whole.impacts));
+    let pre_crash = collision_ev.and_then(|e| {
+        let raw_tracks = raw_cut.tracks();
+        let raw_of = |id: u64| raw_tracks.iter().find(|t| t.actor_id == id).copied();
+        let o = others.iter().find(|o| o.actor_id == e.other_id)?;
+        let (re, ro) = (raw_of(ego.actor_id)?, raw_of(o.actor_id)?);
+        if re.len() != ego.len() || ro.len() != o.len() {
+            return None;
+        }
+        let until = whole
+            .impact_of(ego.actor_id, o.actor_id)
+            .filter(|i| e.start_t >= i.t_before - 1e-9 && e.start_t <= i.t_first + 1e-9)
+            .map_or(e.start_t, |i| i.t_first);
+        Some(super::precrash::pre_crash_record(
+            (&ego, &re),
+            (o, &ro),
+            e.start_t,
+            until,
+            &road,
+        ))
+    });
     let counterfactuals = if s.counterfactuals {
         Some(counterfactuals(
-            collision_ev,
+            collision_ev.map(|e| CollisionFacts {
+                event: e,
+                impact_mps: collision.as_ref().map(|c| c.impact_speed_mps),
+                ego_speed_mps: collision.as_ref().map(|c| c.ego_speed_mps),
+                recorded_until_t: whole
+                    .impact_of(ego.actor_id, e.other_id)
+                    .filter(|i| e.start_t >= i.t_before - 1e-9 && e.start_t <= i.t_first + 1e-9)
+                    .map_or(e.start_t, |i| i.t_before),
+            }),
             &window_events,
             &ego,
             &others,
@@ -215,7 +247,8 @@ pub fn query(
             lane_width_m: road.lane_width,
         },
         ego: ego_timeline(&ego, &road, &ctx),
-        collision: collision_ev.and_then(|e| collision_info(e, &ego, &others)),
+        collision,
+        pre_crash,
         alert: alert_ev.map(|e| AlertInfo {
             other_id: e.other_id,
             start_t: e.start_t,
@@ -327,15 +360,33 @@ fn fault_info(
     Some(verdict_info("window", other.actor_id, &v))
 }
 
-fn collision_info(e: &Event, ego: &ActorTrack, others: &[ActorTrack]) -> Option<CollisionInfo> {
+fn collision_info(
+    e: &Event,
+    ego: &ActorTrack,
+    others: &[ActorTrack],
+    impacts: &[Impact],
+) -> Option<CollisionInfo> {
     let o = others.iter().find(|o| o.actor_id == e.other_id)?;
-    let (a, b) = (ego.at(e.start_t)?, o.at(e.start_t)?);
+    let tc = e.start_t;
+    let impact = impacts.iter().find(|i| {
+        i.is_pair(ego.actor_id, o.actor_id) && tc >= i.t_before - 1e-9 && tc <= i.t_first + 1e-9
+    });
+    let f = mlcp_scan::contact::impact_figures(ego, o, tc, impact);
+    if !f.ego_speed_mps.is_finite() {
+        return None;
+    }
     Some(CollisionInfo {
-        t: e.start_t,
+        t: tc,
         other_id: e.other_id,
-        ego_speed_mps: a.vx.hypot(a.vy),
-        other_speed_mps: b.vx.hypot(b.vy),
-        impact_speed_mps: (a.vx - b.vx).hypot(a.vy - b.vy),
+        ego_speed_mps: f.ego_speed_mps,
+        other_speed_mps: f.other_speed_mps,
+        ego_heading_rad: f.ego_heading_rad,
+        other_heading_rad: f.other_heading_rad,
+        impact_speed_mps: f.relative_speed_mps,
+        closing_speed_mps: f.closing_speed_mps,
+        ego_delta_v_mps: f.ego_delta_v_mps,
+        other_delta_v_mps: f.other_delta_v_mps,
+        recorded_impact: f.recorded_impact,
     })
 }
 
@@ -363,8 +414,17 @@ fn usable<'a>(
         .collect()
 }
 
+/// What the counterfactuals need of the collision: its event, the relative impact speed, the
+/// ego's speed just before it (m/s) and the end of the driver's own motion (s).
+struct CollisionFacts<'a> {
+    event: &'a Event,
+    impact_mps: Option<f64>,
+    ego_speed_mps: Option<f64>,
+    recorded_until_t: f64,
+}
+
 fn counterfactuals(
-    collision: Option<&Event>,
+    collision: Option<CollisionFacts>,
     events: &[Event],
     ego: &ActorTrack,
     others: &[ActorTrack],
@@ -375,16 +435,18 @@ fn counterfactuals(
     let mut out = Counterfactuals {
         label: KINEMATIC_LABEL.into(),
         braking: None,
+        braking_grid: Vec::new(),
         braking_skipped: None,
         perturbation: None,
         perturbation_skipped: None,
     };
-    let Some(c) = collision else {
+    let Some(facts) = collision else {
         let why = "no collision in the window: nothing to avoid".to_string();
         out.braking_skipped = Some(why.clone());
         out.perturbation_skipped = Some(why);
         return out;
     };
+    let c = facts.event;
     let tc = c.start_t;
     let axis = (road.ux, road.uy);
     let first_alert = events
@@ -394,18 +456,22 @@ fn counterfactuals(
         .min_by(|a, b| a.start_t.total_cmp(&b.start_t));
     match first_alert {
         Some(a) => {
-            let mut b = braking_counterfactual(&BrakingInput {
+            let input = BrakingInput {
                 ego: *ego,
                 others: usable(others, ego.actor_id, c.other_id, tc),
                 alert_t: a.start_t,
                 alert_other_id: a.other_id,
                 collision_t: tc,
                 collision_other_id: c.other_id,
+                recorded_until_t: facts.recorded_until_t,
+                recorded_impact_speed_mps: facts.ego_speed_mps,
                 delay_s: s.brake_delay_s,
                 decel_mps2: s.brake_decel_mps2,
                 t0: w0.min(a.start_t),
                 axis,
-            });
+            };
+            let mut b = braking_counterfactual(&input);
+            out.braking_grid = braking_grid(&input, facts.impact_mps);
             b.ego_path_road = b
                 .ego_path
                 .iter()

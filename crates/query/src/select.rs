@@ -61,15 +61,16 @@ pub fn egos(frame: &TrajectoryFrame, ego: Option<u64>) -> Result<Vec<u64>, Query
 /// Every collision `scan` would report, in time order: the first contact of each ego–other pair
 /// (each unordered pair once when every vehicle is an ego), found as `scan` finds them (issue
 /// 12): on the conditioned frame (`conditioned`, the one the query scans), checked against the
-/// recorded one (`raw`), contacts, track artefacts and close log ends left out.
+/// recorded one (`raw`) and timed at the recorded impacts (`conditioned.impacts`), contacts,
+/// track artefacts and close log ends left out.
 pub fn collisions(
     raw: &TrajectoryFrame,
-    conditioned: &TrajectoryFrame,
+    conditioned: &Conditioned,
     egos: &[u64],
     step_s: f64,
+    touch: &mlcp_scan::contact::ContactConfig,
 ) -> Vec<Contact> {
-    let touch = mlcp_scan::contact::ContactConfig::default();
-    let tracks = conditioned.tracks();
+    let tracks = conditioned.frame.tracks();
     let raw_tracks = raw.tracks();
     let pairs: Vec<(usize, usize)> = tracks
         .iter()
@@ -90,7 +91,9 @@ pub fn collisions(
         .par_iter()
         .filter_map(|&(e, o)| {
             let raw = mlcp_scan::collision::recorded_pair(&raw_tracks, &tracks, e, o);
-            mlcp_scan::collision::contacts(&tracks[e], &tracks[o], raw, step_s, &touch)
+            let (a, b) = (&tracks[e], &tracks[o]);
+            let impact = conditioned.impact_of(a.actor_id, b.actor_id);
+            mlcp_scan::collision::contacts(a, b, raw, impact, step_s, touch)
                 .into_iter()
                 .find(|(_, f)| f.is_collision())
                 .map(|(t, _)| Contact {
@@ -119,7 +122,7 @@ pub fn choose(
 ) -> Result<Chosen, QueryError> {
     match s.selection {
         Selection::At(t) => at_time(frame, t, s),
-        Selection::Collision(n) => nth_collision(frame, &conditioned.frame, n, s),
+        Selection::Collision(n) => nth_collision(frame, conditioned, n, s),
         Selection::Event(n) => nth_event(frame, conditioned, n, scorer, s, fault),
     }
 }
@@ -157,12 +160,18 @@ fn at_time(frame: &TrajectoryFrame, t: f64, s: &QuerySettings) -> Result<Chosen,
 
 fn nth_collision(
     frame: &TrajectoryFrame,
-    conditioned: &TrajectoryFrame,
+    conditioned: &Conditioned,
     n: usize,
     s: &QuerySettings,
 ) -> Result<Chosen, QueryError> {
     let egos = egos(frame, s.ego)?;
-    let all = collisions(frame, conditioned, &egos, s.scan.contact_step_s);
+    let all = collisions(
+        frame,
+        conditioned,
+        &egos,
+        s.scan.contact_step_s,
+        &s.scan.contact,
+    );
     let Some(c) = n.checked_sub(1).and_then(|i| all.get(i)) else {
         return Err(QueryError::NoSuchCollision {
             n,

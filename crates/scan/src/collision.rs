@@ -3,6 +3,7 @@
 //! interpolated states and refined by bisection.
 
 use super::cursor::Cursor;
+use mlcp_features::condition::impact::Impact;
 use mlcp_frame::geom::Obb;
 use mlcp_frame::ActorTrack;
 
@@ -93,27 +94,52 @@ const MAX_CONTACTS: usize = 100;
 /// collision ([`super::contact::assess`]): after a contact or a track artefact the search goes
 /// on from the moment the boxes separate; with no further touch, a log that ends with the boxes
 /// close and closing adds an `ends_close` touch ([`super::contact::at_log_end`]). `raw`: the two
-/// vehicles' recorded tracks, for the smoothing-only test.
+/// vehicles' recorded tracks, for the smoothing-only test. `impact`: where their recorded boxes
+/// first touch ([`Impact`]): a touch found between the last sample before it and the first at
+/// it is timed on the pre-impact motion ([`pre_impact_contact`]), and every touch carries the
+/// figures of the impact ([`super::contact::ImpactFigures`]).
 pub fn contacts(
     a: &ActorTrack,
     b: &ActorTrack,
     raw: Option<(&ActorTrack, &ActorTrack)>,
+    impact: Option<&Impact>,
     step_s: f64,
     cfg: &super::contact::ContactConfig,
 ) -> Vec<(f64, super::contact::ContactFigures)> {
     let mut out = Vec::new();
     let mut from = f64::NEG_INFINITY;
+    let mut recorded = impact.filter(|i| i.is_pair(a.actor_id, b.actor_id));
     while out.len() < MAX_CONTACTS {
-        let Some(tc) = first_contact_from(a, b, step_s, from) else {
-            out.extend(super::contact::at_log_end(a, b, cfg).map(|(t, mut f)| {
-                f.raw_depth_m = raw.map(|(ra, rb)| {
-                    super::contact::recorded_depth(ra, rb, t - cfg.raw_margin_s, t)
-                });
-                (t, f)
-            }));
-            break;
+        let conditioned = first_contact_from(a, b, step_s, from);
+        // The recorded impact, timed on the pre-impact motion, stands for a touch of the
+        // conditioned boxes at it, and for none at all (the smoother may pull a one-sample
+        // overlap apart).
+        let at_impact = recorded
+            .filter(|i| i.t_first >= from)
+            .map(|i| (i, pre_impact_contact(a, b, i).unwrap_or(i.t_first)));
+        let (tc, at_impact) = match (conditioned, at_impact) {
+            (Some(t), Some((i, ti))) if t >= i.t_before - 1e-9 => (ti.min(t), Some(i)),
+            (None, Some((i, ti))) => (ti, Some(i)),
+            (Some(t), _) => (t, None),
+            (None, _) => {
+                out.extend(super::contact::at_log_end(a, b, cfg).map(|(t, mut f)| {
+                    f.raw_depth_m = raw.map(|(ra, rb)| {
+                        super::contact::recorded_depth(ra, rb, t - cfg.raw_margin_s, t)
+                    });
+                    f.impact = Some(super::contact::impact_figures(a, b, t, None));
+                    (t, f)
+                }));
+                break;
+            }
         };
-        let figs = super::contact::assess(a, b, tc, raw, cfg);
+        let mut figs = super::contact::assess(a, b, tc, raw, cfg);
+        // The recorded impact is this touch's when it falls inside its overlap.
+        if at_impact.is_some()
+            || recorded.is_some_and(|i| i.t_first <= tc + figs.overlap_s + step_s)
+        {
+            recorded = None;
+        }
+        figs.impact = Some(super::contact::impact_figures(a, b, tc, at_impact));
         out.push((tc, figs));
         if figs.is_collision() {
             break;
@@ -121,6 +147,123 @@ pub fn contacts(
         from = tc + figs.overlap_s + step_s;
     }
     out
+}
+
+/// The pre-impact motion of `tr` carried on past its last sample before `impact`: the
+/// parabola through its last three (smoothed) positions before it, the heading carried on at
+/// the last two samples' rate (with two samples: a straight line; with one: its velocity).
+/// Positions, not the log's velocities, so a log whose velocities are those of another
+/// reference point than the box centre (a front bumper while the vehicle turns) times the
+/// touch as its boxes show it.
+struct PreImpact {
+    t: [f64; 3],
+    x: [f64; 3],
+    y: [f64; 3],
+    n: usize,
+    yaw: f64,
+    yaw_rate: f64,
+    length: f64,
+    width: f64,
+    vx: f64,
+    vy: f64,
+}
+
+impl PreImpact {
+    fn new(tr: &ActorTrack, impact: &Impact) -> Option<PreImpact> {
+        let k = impact.split_index(tr.t)?;
+        let n = k.min(3);
+        let first = k - n;
+        let mut p = PreImpact {
+            t: [0.0; 3],
+            x: [0.0; 3],
+            y: [0.0; 3],
+            n,
+            yaw: tr.yaw[k - 1],
+            yaw_rate: 0.0,
+            length: tr.length[k - 1],
+            width: tr.width[k - 1],
+            vx: tr.vx[k - 1],
+            vy: tr.vy[k - 1],
+        };
+        for j in 0..n {
+            p.t[j] = tr.t[first + j];
+            p.x[j] = tr.x[first + j];
+            p.y[j] = tr.y[first + j];
+        }
+        if k >= 2 {
+            let dt = tr.t[k - 1] - tr.t[k - 2];
+            if dt > 0.0 {
+                p.yaw_rate = mlcp_frame::wrap_angle(tr.yaw[k - 1] - tr.yaw[k - 2]) / dt;
+            }
+        }
+        Some(p)
+    }
+
+    fn last_t(&self) -> f64 {
+        self.t[self.n - 1]
+    }
+
+    /// Lagrange interpolation through the kept samples, evaluated at `t`.
+    fn position(&self, t: f64) -> (f64, f64) {
+        let n = self.n;
+        if n == 1 {
+            let dt = t - self.t[0];
+            return (self.x[0] + self.vx * dt, self.y[0] + self.vy * dt);
+        }
+        let (mut x, mut y) = (0.0, 0.0);
+        for i in 0..n {
+            let mut w = 1.0;
+            for j in (0..n).filter(|&j| j != i) {
+                w *= (t - self.t[j]) / (self.t[i] - self.t[j]);
+            }
+            x += w * self.x[i];
+            y += w * self.y[i];
+        }
+        (x, y)
+    }
+
+    fn obb(&self, t: f64) -> Obb {
+        let (x, y) = self.position(t);
+        let yaw = self.yaw + self.yaw_rate * (t - self.last_t());
+        Obb::new(x, y, yaw, self.length, self.width)
+    }
+}
+
+/// When the boxes touch if both vehicles carry on their motion before the recorded impact
+/// ([`PreImpact`], each smoothed from pre-impact samples only): checked on a grid of at most
+/// 2 ms from the later of the two samples to the impact's first overlapping sample, then
+/// refined by bisection. `None` when they would not touch by then: that motion does not explain
+/// the recorded overlap, and the interpolated contact stands.
+pub fn pre_impact_contact(a: &ActorTrack, b: &ActorTrack, impact: &Impact) -> Option<f64> {
+    let pa = PreImpact::new(a, impact)?;
+    let pb = PreImpact::new(b, impact)?;
+    let touch = |t: f64| pa.obb(t).overlaps(&pb.obb(t));
+    let (lo, hi) = (pa.last_t().max(pb.last_t()), impact.t_first);
+    if hi <= lo || hi.is_nan() || lo.is_nan() {
+        return None;
+    }
+    if touch(lo) {
+        return Some(lo);
+    }
+    let n = ((hi - lo) / 0.002).ceil().clamp(1.0, 10_000.0) as usize;
+    let mut prev = lo;
+    for k in 1..=n {
+        let t = lo + (hi - lo) * k as f64 / n as f64;
+        if touch(t) {
+            let (mut l, mut h) = (prev, t);
+            while h - l > CONTACT_PRECISION_S / 10.0 {
+                let m = 0.5 * (l + h);
+                if touch(m) {
+                    h = m;
+                } else {
+                    l = m;
+                }
+            }
+            return Some(h);
+        }
+        prev = t;
+    }
+    None
 }
 
 /// Bisection between a free time `lo` and a contact time `hi`.

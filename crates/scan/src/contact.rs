@@ -158,6 +158,103 @@ pub struct ContactFigures {
     /// tracks were given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub raw_depth_m: Option<f64>,
+    /// Both vehicles' motion at the touch ([`impact_figures`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub impact: Option<ImpactFigures>,
+}
+
+/// The two vehicles' motion at a touch, the ego's first. At a recorded impact (the tracks split
+/// there, [`mlcp_features::condition::impact`]) "before" is each vehicle's last sample before
+/// it, smoothed from pre-impact samples only, and "after" its first sample at it, smoothed
+/// from post-impact samples only; elsewhere both are the conditioned state interpolated at the
+/// touch and there is no change across it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ImpactFigures {
+    /// Speed (m/s) and heading (rad, world frame) just before the touch.
+    pub ego_speed_mps: f64,
+    pub other_speed_mps: f64,
+    pub ego_heading_rad: f64,
+    pub other_heading_rad: f64,
+    /// How fast the boxes' centres approached each other just before the touch (m/s).
+    pub closing_speed_mps: f64,
+    /// The magnitude of the relative velocity just before the touch (m/s).
+    pub relative_speed_mps: f64,
+    /// The largest |velocity − velocity before| of each vehicle over its post-impact samples
+    /// within 0.25 s of the touch (m/s; delta-v, over the event data recorders' 250 ms of
+    /// 49 CFR 563); `None` without a recorded impact or without two samples after it.
+    pub ego_delta_v_mps: Option<f64>,
+    pub other_delta_v_mps: Option<f64>,
+    /// Whether "before" and "after" come from a recorded impact.
+    pub recorded_impact: bool,
+}
+
+/// How long after a touch its delta-v is measured (s).
+const DELTA_V_WINDOW_S: f64 = 0.25;
+
+/// The figures of the touch of `a` (ego) and `b` at `tc` ([`ImpactFigures`]); `impact`: the
+/// recorded impact it belongs to, if any.
+pub fn impact_figures(
+    a: &ActorTrack,
+    b: &ActorTrack,
+    tc: f64,
+    impact: Option<&mlcp_features::condition::impact::Impact>,
+) -> ImpactFigures {
+    use mlcp_frame::Sample;
+    // (last sample before the impact, the largest velocity change over the post-impact
+    // samples within `DELTA_V_WINDOW_S` of the touch, when there are at least two of them).
+    let split = |tr: &ActorTrack| -> Option<(Sample, Option<f64>)> {
+        let i = impact?;
+        let k = i.split_index(tr.t)?;
+        let p = tr.sample(k - 1);
+        let post = (k..tr.len()).take_while(|&j| tr.t[j] <= tc + DELTA_V_WINDOW_S);
+        let dv = (k + 1 < tr.len()).then(|| {
+            post.map(|j| (tr.vx[j] - p.vx).hypot(tr.vy[j] - p.vy))
+                .fold(0.0, f64::max)
+        });
+        Some((p, dv))
+    };
+    let (sa, sb) = (split(a), split(b));
+    let recorded = sa.is_some() && sb.is_some();
+    let before = |tr: &ActorTrack, s: Option<(Sample, Option<f64>)>| match s {
+        Some((p, _)) if recorded => Some(p),
+        _ => tr.at(tc),
+    };
+    let (Some(pa), Some(pb)) = (before(a, sa), before(b, sb)) else {
+        return ImpactFigures {
+            ego_speed_mps: f64::NAN,
+            other_speed_mps: f64::NAN,
+            ego_heading_rad: f64::NAN,
+            other_heading_rad: f64::NAN,
+            closing_speed_mps: f64::NAN,
+            relative_speed_mps: f64::NAN,
+            ego_delta_v_mps: None,
+            other_delta_v_mps: None,
+            recorded_impact: false,
+        };
+    };
+    // Centres at the touch, each moved on from its "before" state at its velocity.
+    let at = |p: &Sample| (p.x + p.vx * (tc - p.t), p.y + p.vy * (tc - p.t));
+    let ((xa, ya), (xb, yb)) = (at(&pa), at(&pb));
+    let (dx, dy) = (xb - xa, yb - ya);
+    let (dvx, dvy) = (pb.vx - pa.vx, pb.vy - pa.vy);
+    let d = dx.hypot(dy);
+    let closing = if d > 1e-9 {
+        (-(dx * dvx + dy * dvy) / d).max(0.0)
+    } else {
+        dvx.hypot(dvy)
+    };
+    let delta = |s: Option<(Sample, Option<f64>)>| s.filter(|_| recorded)?.1;
+    ImpactFigures {
+        ego_speed_mps: pa.vx.hypot(pa.vy),
+        other_speed_mps: pb.vx.hypot(pb.vy),
+        ego_heading_rad: pa.yaw,
+        other_heading_rad: pb.yaw,
+        closing_speed_mps: closing,
+        relative_speed_mps: dvx.hypot(dvy),
+        ego_delta_v_mps: delta(sa),
+        other_delta_v_mps: delta(sb),
+        recorded_impact: recorded,
+    }
 }
 
 impl ContactFigures {
@@ -241,6 +338,7 @@ pub fn assess(
         gap_at_end_m: None,
         artefact,
         raw_depth_m,
+        impact: None,
     }
 }
 
@@ -321,6 +419,7 @@ pub fn at_log_end(
             gap_at_end_m: Some(gap),
             artefact: None,
             raw_depth_m: None,
+            impact: None,
         },
     ))
 }

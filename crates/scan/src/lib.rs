@@ -400,8 +400,15 @@ pub fn scan_conditioned(
         |batch: &mut Batch, (e, o, ego, other): &(usize, usize, ActorTrack, ActorTrack)| {
             let (road, traffic) = roads[*e].as_ref().expect("a road frame per ego");
             let raw = collision::recorded_pair(&raw_tracks, &tracks, *e, *o);
-            let touches =
-                collision::contacts(ego, other, raw, settings.contact_step_s, &settings.contact);
+            let impact = c.impact_of(ego.actor_id, other.actor_id);
+            let touches = collision::contacts(
+                ego,
+                other,
+                raw,
+                impact,
+                settings.contact_step_s,
+                &settings.contact,
+            );
             let mut r = scan_pair(
                 road, traffic, ego, other, &touches, scorer, settings, fault, batch,
             );

@@ -22,7 +22,18 @@
 //! A gap longer than `max_gap_s` (0.5 s) splits a track: the smoother restarts, and consumers
 //! take [`mlcp_frame::ActorTrack::segments`], so no window, contact test or fault window is
 //! interpolated across it.
+//!
+//! # Impacts
+//! The first sample at which a vehicle's recorded box overlaps another's after they were seen
+//! apart, where the recorded velocities show a crash pulse ([`impact::Impact`]), splits both
+//! tracks for the smoother too: the approach is smoothed from pre-impact samples only and the
+//! motion after it from post-impact samples only, so the crash's abrupt change of speed is not
+//! spread back over the second before it, and a touch the recording shows for one sample (a
+//! bounce) is kept. The tracks stay whole for everything else; [`Conditioned::impacts`] lists
+//! the splits. Overlaps without a pulse (tracker boxes that drift into each other while both
+//! drive on) are left to the scan's contact analysis, smoothed as before.
 
+pub mod impact;
 pub mod kalman;
 pub mod noise;
 
@@ -67,6 +78,9 @@ pub struct ConditionConfig {
     pub q_yaw: f64,
     pub sigma_yaw_rad: f64,
     pub stopped_speed_mps: f64,
+    /// A recorded overlap splits the smoother only when either vehicle's recorded velocity
+    /// changes by at least this much (m/s) across it ([`impact::Impact::pulse_mps`]).
+    pub impact_pulse_mps: f64,
     /// The ego's geometry (`[vehicle]` in the scan configuration, `--ego-size`).
     #[serde(skip)]
     pub ego: VehicleGeometry,
@@ -83,6 +97,7 @@ impl Default for ConditionConfig {
             q_yaw: 0.5,
             sigma_yaw_rad: 0.01,
             stopped_speed_mps: 1.0,
+            impact_pulse_mps: 1.5,
             ego: VehicleGeometry::default(),
         }
     }
@@ -96,6 +111,11 @@ impl ConditionConfig {
         let checks = [
             ("max_gap_s", self.max_gap_s, pos(self.max_gap_s)),
             ("q_jerk", self.q_jerk, pos(self.q_jerk)),
+            (
+                "impact_pulse_mps",
+                self.impact_pulse_mps,
+                pos(self.impact_pulse_mps),
+            ),
             ("sigma_pos_m", self.sigma_pos_m, pos(self.sigma_pos_m)),
             ("sigma_vel_mps", self.sigma_vel_mps, pos(self.sigma_vel_mps)),
             ("q_yaw", self.q_yaw, pos(self.q_yaw)),
@@ -138,9 +158,17 @@ pub struct Conditioned {
     /// Gaps longer than `max_gap_s` over all tracks.
     pub n_gaps: usize,
     pub max_gap_s: f64,
+    /// The first impact of every pair whose recorded boxes touch with a crash pulse (the ego's
+    /// box with its configured geometry), where the smoother split both tracks.
+    pub impacts: Vec<impact::Impact>,
 }
 
 impl Conditioned {
+    /// The impact of actors `a` and `b`, if their recorded boxes touch with a crash pulse.
+    pub fn impact_of(&self, a: u64, b: u64) -> Option<&impact::Impact> {
+        self.impacts.iter().find(|i| i.is_pair(a, b))
+    }
+
     /// Every actor's gap-free segments, in `actor_id` then time order.
     pub fn segments(&self) -> Vec<ActorTrack<'_>> {
         self.frame
@@ -181,6 +209,33 @@ pub fn condition_frame(
     if tracks.iter().map(|t| t.len()).sum::<usize>() != n {
         return Err(FrameError::Empty);
     }
+    // Impacts are found on the recorded boxes, the ego's with its configured geometry: without
+    // smoothing they are read off the result below.
+    let found = if cfg.ego.is_identity() {
+        Some(impact::impacts(&tracks, cfg.impact_pulse_mps))
+    } else if cfg.smooth {
+        let geometry_only = ConditionConfig {
+            smooth: false,
+            ..*cfg
+        };
+        Some(condition_frame(frame, &geometry_only)?.impacts)
+    } else {
+        None
+    };
+    let impacts = found.clone().unwrap_or_default();
+    let splits: Vec<Vec<usize>> = tracks
+        .iter()
+        .map(|tr| {
+            let mut k: Vec<usize> = impacts
+                .iter()
+                .filter(|i| i.a == tr.actor_id || i.b == tr.actor_id)
+                .filter_map(|i| i.split_index(tr.t))
+                .collect();
+            k.sort_unstable();
+            k.dedup();
+            k
+        })
+        .collect();
     let mut f: [Vec<f64>; 9] = std::array::from_fn(|_| vec![0.0; n]);
     let mut rest: Vec<&mut [f64]> = f.iter_mut().map(|v| v.as_mut_slice()).collect();
     let mut rows: Vec<[&mut [f64]; 9]> = Vec::with_capacity(tracks.len());
@@ -194,23 +249,36 @@ pub fn condition_frame(
     tracks
         .par_iter()
         .zip(rows)
-        .for_each_init(Scratch::default, |s, (tr, cols)| {
-            condition_track(tr, cfg, s, cols)
+        .zip(&splits)
+        .for_each_init(Scratch::default, |s, ((tr, cols), at)| {
+            condition_track(tr, cfg, at, s, cols)
         });
     let n_gaps = tracks.iter().map(|tr| tr.n_gaps(cfg.max_gap_s)).sum();
     let raw = frame.clone();
     let frame = frame.with_kinematics(f)?;
+    let impacts = match found {
+        Some(i) => i,
+        None => impact::impacts(&frame.tracks(), cfg.impact_pulse_mps),
+    };
     Ok(Conditioned {
         frame,
         raw,
         n_gaps,
         max_gap_s: cfg.max_gap_s,
+        impacts,
     })
 }
 
 /// Conditions one track into `cols` (its rows of the nine kinematic columns, in
-/// [`TrajectoryFrame::with_kinematics`] order).
-fn condition_track(tr: &ActorTrack, cfg: &ConditionConfig, s: &mut Scratch, cols: [&mut [f64]; 9]) {
+/// [`TrajectoryFrame::with_kinematics`] order), smoothing separately before and after each
+/// index in `impacts` (sorted) and each gap.
+fn condition_track(
+    tr: &ActorTrack,
+    cfg: &ConditionConfig,
+    impacts: &[usize],
+    s: &mut Scratch,
+    cols: [&mut [f64]; 9],
+) {
     let [x, y, yaw, vx, vy, ax, ay, length, width] = cols;
     let src = [
         tr.x, tr.y, tr.yaw, tr.vx, tr.vy, tr.ax, tr.ay, tr.length, tr.width,
@@ -250,7 +318,10 @@ fn condition_track(tr: &ActorTrack, cfg: &ConditionConfig, s: &mut Scratch, cols
     }
     let mut start = 0;
     for end in 1..=tr.len() {
-        if end == tr.len() || tr.t[end] - tr.t[end - 1] > cfg.max_gap_s {
+        if end == tr.len()
+            || tr.t[end] - tr.t[end - 1] > cfg.max_gap_s
+            || impacts.binary_search(&end).is_ok()
+        {
             smooth_segment(
                 &tr.t[start..end],
                 (tr.vx, tr.vy),
