@@ -262,6 +262,30 @@ fn worst(out: &mut String, r: &Report, images: &Images) {
         );
     }
     out.push_str("</table>\n");
+    let impacts: Vec<(usize, &crate::severity::Impact)> = r
+        .worst_events
+        .iter()
+        .enumerate()
+        .filter_map(|(k, e)| e.impact.as_ref().map(|i| (k, i)))
+        .collect();
+    if !impacts.is_empty() {
+        out.push_str("<h3>The collisions' impacts</h3>\n<p>Speeds just before the contact (at a recorded impact: each vehicle's last sample before it, smoothed from pre-impact samples only) and the change of velocity across it (delta-v, over 0.25 s). The 5 s before each impact, sample by sample, recorded and conditioned: <code>mlcp-audit query LOG --event N</code>.</p>\n<table id=\"impacts\"><tr><th>rank</th><th>ego speed (m/s)</th><th>other speed (m/s)</th><th>relative speed (m/s)</th><th>ego delta-v (m/s)</th><th>other delta-v (m/s)</th><th class=\"t\">recorded impact</th></tr>\n");
+        for (k, im) in impacts {
+            let p = format!("/worst_events/{k}/impact");
+            let _ = writeln!(
+                out,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"t\">{}</td></tr>",
+                r.worst_events[k].rank,
+                n(&format!("{p}/ego_speed_mps"), im.ego_speed_mps),
+                n(&format!("{p}/other_speed_mps"), im.other_speed_mps),
+                n(&format!("{p}/relative_speed_mps"), im.relative_speed_mps),
+                n(&format!("{p}/ego_delta_v_mps"), im.ego_delta_v_mps),
+                n(&format!("{p}/other_delta_v_mps"), im.other_delta_v_mps),
+                if im.recorded_impact { "yes" } else { "no" }
+            );
+        }
+        out.push_str("</table>\n");
+    }
     out.push_str("<h3>Evidence of the fault rules</h3>\n<table id=\"evidence\"><tr><th>rank</th><th class=\"t\">evidence</th></tr>\n");
     for e in &r.worst_events {
         let ev: String = e.evidence.chars().take(MAX_EVIDENCE_CHARS).collect();

@@ -175,6 +175,39 @@ pub struct WorstEvent {
     pub evidence: String,
     /// The event's plot (PNG, relative to the report folder), when drawn.
     pub plot: Option<String>,
+    /// A collision's impact, from the scan's `evidence.contact.impact`.
+    pub impact: Option<Impact>,
+}
+
+/// Both vehicles' motion at a collision (the scan's `evidence.contact.impact`; m/s).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Impact {
+    pub ego_speed_mps: Option<f64>,
+    pub other_speed_mps: Option<f64>,
+    pub relative_speed_mps: Option<f64>,
+    pub ego_delta_v_mps: Option<f64>,
+    pub other_delta_v_mps: Option<f64>,
+    pub recorded_impact: bool,
+}
+
+impl Impact {
+    /// The impact in a scan's evidence JSON, if it has one.
+    pub fn from_evidence(evidence: &str) -> Option<Impact> {
+        let v: serde_json::Value = serde_json::from_str(evidence).ok()?;
+        let i = v.get("contact")?.get("impact")?;
+        let f = |k: &str| i.get(k).and_then(serde_json::Value::as_f64);
+        Some(Impact {
+            ego_speed_mps: f("ego_speed_mps"),
+            other_speed_mps: f("other_speed_mps"),
+            relative_speed_mps: f("relative_speed_mps"),
+            ego_delta_v_mps: f("ego_delta_v_mps"),
+            other_delta_v_mps: f("other_delta_v_mps"),
+            recorded_impact: i
+                .get("recorded_impact")
+                .and_then(serde_json::Value::as_bool)
+                .unwrap_or(false),
+        })
+    }
 }
 
 /// `None` sorts last in either direction.
@@ -234,6 +267,11 @@ pub fn worst_events(set: &ScanSet, groups: &[Option<String>], n: usize) -> Vec<W
                 rule: e.rule.clone(),
                 evidence: e.evidence.clone(),
                 plot: None,
+                impact: if e.collision {
+                    Impact::from_evidence(&e.evidence)
+                } else {
+                    None
+                },
             }
         })
         .collect()

@@ -393,6 +393,7 @@ mod tests {
             rule: "unclear".into(),
             evidence: "{}".into(),
             plot: None,
+            impact: None,
         };
         let dir = tempfile::tempdir().unwrap();
         let keep = std::env::var_os("MLCP_AUDIT_KEEP_PLOTS").map(std::path::PathBuf::from);
