@@ -5,7 +5,10 @@
 //! cargo run --release --example mcap_decode_mem -- write /tmp/hour.mcap
 //! /usr/bin/time -v target/release/examples/mcap_decode_mem read /tmp/hour.mcap
 //! ```
-//! (`write-dense` writes the scan benchmark's hour instead: the ego and 8 others around it.)
+//! (`write-dense` writes the scan benchmark's hour instead: the ego and 8 others around it;
+//! `write-events` an hour with dense events: the bundled simulator's scripted scenarios one
+//! after the other, 1 s apart — cut-in and rear-end collisions, near misses, safe traffic —
+//! each scenario's other vehicles under ids of their own.)
 //! `read` prints the frame's size, the file's size and the decode time; `time -v` gives the peak
 //! resident set size to compare against (2 x frame + file). `read FILE N` reads it N times in
 //! one process and reports the fastest (`RAYON_NUM_THREADS=1` for the one-core figure).
@@ -42,6 +45,11 @@ fn main() -> anyhow::Result<()> {
             use mlcp_testkit::scripted::{frame, pace_pack};
             let scripts = pace_pack();
             let f = frame(&scripts, 0.05, 3600.0 - 0.05);
+            mcap::write(&f, path, &WriteOptions::default())?;
+            println!("wrote {} rows to {}", f.len(), path.display());
+        }
+        "write-events" => {
+            let f = events_hour()?;
             mcap::write(&f, path, &WriteOptions::default())?;
             println!("wrote {} rows to {}", f.len(), path.display());
         }
@@ -90,4 +98,57 @@ fn main() -> anyhow::Result<()> {
         _ => anyhow::bail!("mode must be write, write-dense, read or stream"),
     }
     Ok(())
+}
+
+/// An hour of the bundled simulator's scenarios back to back, 1 s apart (so each is its own
+/// gap-free segment of the ego's track): per round of 5, two cut-in collisions, an ego rear-end,
+/// a near miss and safe traffic, seeds counting up. The ego keeps id 0; scenario k's others get
+/// ids 1000·(k+1) + their own.
+fn events_hour() -> anyhow::Result<mlcp_frame::TrajectoryFrame> {
+    use mlcp_frame::{FrameBuilder, RawSample};
+    use mlcp_sim::scenario::{simulate_scenario, ScenarioKind};
+    const KINDS: [ScenarioKind; 5] = [
+        ScenarioKind::CutInCollision,
+        ScenarioKind::EgoRearEnd,
+        ScenarioKind::NearMiss,
+        ScenarioKind::CutInCollision,
+        ScenarioKind::SafeTraffic,
+    ];
+    let mut b = FrameBuilder::new();
+    let mut t0 = 0.0;
+    let mut k = 0u64;
+    while t0 < 3600.0 {
+        let log = simulate_scenario(KINDS[k as usize % KINDS.len()], 7_000 + k);
+        let (_, t_end) = log.frame.time_range();
+        for tr in log.frame.tracks() {
+            let id = if tr.actor_id == 0 {
+                0
+            } else {
+                1000 * (k + 1) + tr.actor_id
+            };
+            for i in 0..tr.len() {
+                if t0 + tr.t[i] >= 3600.0 {
+                    break;
+                }
+                b.push(RawSample {
+                    t: t0 + tr.t[i],
+                    actor_id: id,
+                    role: tr.role,
+                    x: tr.x[i],
+                    y: tr.y[i],
+                    yaw: Some(tr.yaw[i]),
+                    vx: tr.vx[i],
+                    vy: tr.vy[i],
+                    ax: Some(tr.ax[i]),
+                    ay: Some(tr.ay[i]),
+                    length: tr.length[i],
+                    width: tr.width[i],
+                    class: tr.class,
+                });
+            }
+        }
+        t0 += t_end + 1.0;
+        k += 1;
+    }
+    Ok(b.finish()?.0)
 }

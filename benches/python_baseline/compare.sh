@@ -1,15 +1,22 @@
 #!/usr/bin/env bash
-# One run that times `mlcp-audit scan` and the Python baseline on the same 1-hour 20 Hz MCAP
-# (the scan benchmark's dense hour: the ego and 8 others around it), interleaved, best of N each.
-#   bash benches/python_baseline/compare.sh [PYTHON] [N]
+# One run that times `mlcp-audit scan` and the Python baseline on the same 1-hour 20 Hz MCAP,
+# best of N each: HOUR `quiet` (default), the scan benchmark's hour (the ego and 8 others around
+# it, no event), or `events`, the bundled simulator's scenarios back to back (about 180 alerts
+# and 150 collisions).
+#   bash benches/python_baseline/compare.sh [PYTHON] [N] [HOUR]
 # PYTHON: a Python with benches/python_baseline/requirements.txt installed (default: python3).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-py="${1:-python3}"; n="${2:-3}"
+py="${1:-python3}"; n="${2:-3}"; hour="${3:-quiet}"
 work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT
 cargo build --release -q --bin mlcp-audit --example mcap_decode_mem
 target="${CARGO_TARGET_DIR:-target}/release"
-"$target/examples/mcap_decode_mem" write-dense "$work/hour.mcap" >/dev/null
+case "$hour" in
+  quiet) mode=write-dense ;;
+  events) mode=write-events ;;
+  *) echo "HOUR is quiet or events, not '$hour'" >&2; exit 2 ;;
+esac
+"$target/examples/mcap_decode_mem" "$mode" "$work/hour.mcap" >/dev/null
 ls -l "$work/hour.mcap" | awk '{print "hour.mcap:", $5, "bytes"}'
 best_rust=""
 for i in $(seq "$n"); do

@@ -18,7 +18,7 @@ use mlcp_scan::report::{
     events_frame_detailed, logs_frame_detailed, render_table, traces_frame, EventDetail,
     EventTrace, LogEvent, LogRow,
 };
-use mlcp_scan::severity::{severity, trace};
+use mlcp_scan::severity::{severity, trace, Severity, TracePoint};
 use mlcp_scan::{
     collision, scan_conditioned, EgoChoice, LogScan, Policy, ScanSettings, TtcRule, WindowScorer,
 };
@@ -279,7 +279,8 @@ impl FileResult {
 type Numbered = (Vec<LogEvent>, Vec<EventDetail>, Vec<EventTrace>);
 
 /// Numbers the events of one log (1-based, in `LogScan.events` order), with their severity and
-/// trace, read from the frame while it is still in memory.
+/// trace, read from the frame while it is still in memory. Each ego's road frame (and traffic
+/// grid) is built once; the events' severities and traces run in parallel.
 fn log_events(
     name: &str,
     start_ns: Option<i64>,
@@ -289,56 +290,71 @@ fn log_events(
     settings: &ScanSettings,
 ) -> Numbered {
     let lead = scorer.timing().lead_s;
+    let tracks = frame.tracks();
+    let max_gap_s = settings.conditioning.max_gap_s;
+    let track_of = |id: u64| tracks.iter().find(|t| t.actor_id == id).copied();
+    let mut ego_ids: Vec<u64> = scan.events.iter().map(|e| e.ego_id).collect();
+    ego_ids.sort_unstable();
+    ego_ids.dedup();
+    let roads: Vec<(u64, RoadFrame, Traffic)> = ego_ids
+        .par_iter()
+        .filter_map(|&id| {
+            let e = track_of(id)?;
+            let p = &settings.proximity;
+            let mut road = RoadFrame::from_track(&e, p.lane_width_m);
+            if p.lane_width_auto {
+                let others: Vec<_> = tracks
+                    .iter()
+                    .filter(|t| t.actor_id != e.actor_id)
+                    .filter(|t| settings.classes.contains(&t.class))
+                    .copied()
+                    .collect();
+                road.choose_lane_width(p.lane_width_m, true, &others);
+            }
+            // On the scorer's grid, as the scan builds it: the trace's grid points read the
+            // same states instead of interpolating every other track.
+            let traffic =
+                match scorer.uses_traffic() {
+                    true => {
+                        let (t0, t1) = e.time_range();
+                        Traffic::around(&tracks, e.actor_id, &settings.classes, max_gap_s)
+                            .with_grid(&road, scorer.timing().step_s, t0, t1)
+                    }
+                    false => Traffic::empty(),
+                };
+            Some((id, road, traffic))
+        })
+        .collect();
+    let figures: Vec<(f64, Severity, Vec<TracePoint>)> = scan
+        .events
+        .par_iter()
+        .map(|event| {
+            let pair = (track_of(event.ego_id), track_of(event.other_id));
+            let road = roads.iter().find(|(id, ..)| *id == event.ego_id);
+            match (pair, road) {
+                ((Some(e), Some(o)), Some((_, road, traffic))) => {
+                    let contact = collision::first_contact(&e, &o, settings.contact_step_s);
+                    (
+                        road.lane_width,
+                        severity(event, lead, &e, &o),
+                        trace(event, road, traffic, &e, &o, contact, scorer, settings),
+                    )
+                }
+                _ => (
+                    settings.proximity.lane_width_m,
+                    Severity::default(),
+                    Vec::new(),
+                ),
+            }
+        })
+        .collect();
     let mut events = Vec::with_capacity(scan.events.len());
     let mut details = Vec::with_capacity(scan.events.len());
     let mut traces = Vec::with_capacity(scan.events.len());
-    // First contact per pair (events of one pair are adjacent).
-    let mut contact_of: Option<((u64, u64), Option<f64>)> = None;
-    // The road frame of the current ego (events of one ego are adjacent).
-    let mut road_of: Option<(u64, RoadFrame, Traffic)> = None;
-    let tracks = frame.tracks();
-    let max_gap_s = settings.conditioning.max_gap_s;
-    for (i, event) in scan.events.into_iter().enumerate() {
+    for (i, (event, (lane_width_m, sev, points))) in
+        scan.events.into_iter().zip(figures).enumerate()
+    {
         let number = i as u64 + 1;
-        let mut lane_width_m = settings.proximity.lane_width_m;
-        let (sev, points) = match (frame.track(event.ego_id), frame.track(event.other_id)) {
-            (Some(e), Some(o)) => {
-                let pair = (event.ego_id, event.other_id);
-                let contact = match contact_of {
-                    Some((p, c)) if p == pair => c,
-                    _ => {
-                        let c = collision::first_contact(&e, &o, settings.contact_step_s);
-                        contact_of = Some((pair, c));
-                        c
-                    }
-                };
-                if road_of.as_ref().is_none_or(|(id, ..)| *id != event.ego_id) {
-                    let p = &settings.proximity;
-                    let mut road = RoadFrame::from_track(&e, p.lane_width_m);
-                    if p.lane_width_auto {
-                        let others: Vec<_> = frame
-                            .tracks()
-                            .into_iter()
-                            .filter(|t| t.actor_id != e.actor_id)
-                            .filter(|t| settings.classes.contains(&t.class))
-                            .collect();
-                        road.choose_lane_width(p.lane_width_m, true, &others);
-                    }
-                    let traffic = match scorer.uses_traffic() {
-                        true => Traffic::around(&tracks, e.actor_id, &settings.classes, max_gap_s),
-                        false => Traffic::empty(),
-                    };
-                    road_of = Some((event.ego_id, road, traffic));
-                }
-                let (_, road, traffic) = road_of.as_ref().expect("set above");
-                lane_width_m = road.lane_width;
-                (
-                    severity(&event, lead, &e, &o),
-                    trace(&event, road, traffic, &e, &o, contact, scorer, settings),
-                )
-            }
-            _ => Default::default(),
-        };
         traces.push(EventTrace {
             log: name.to_string(),
             log_start_ns: start_ns,

@@ -47,11 +47,46 @@ struct Column {
     states: Vec<Neighbour>,
 }
 
-/// The states of every track on the grid `k · step_s`.
+/// Grid steps per block of the grid's time index.
+const BLOCK: i64 = 64;
+
+/// The states of every track on the grid `k · step_s`, and per block of [`BLOCK`] grid steps
+/// from `k_lo` the columns that have a state in it (in column order), so a query visits only
+/// the tracks present around its time.
 #[derive(Clone, Debug)]
 struct Grid {
     step_s: f64,
     columns: Vec<Column>,
+    k_lo: i64,
+    blocks: Vec<Vec<u32>>,
+}
+
+impl Grid {
+    fn new(step_s: f64, columns: Vec<Column>) -> Grid {
+        let k_lo = columns.iter().map(|c| c.k_start).min().unwrap_or(0);
+        let k_hi = columns
+            .iter()
+            .map(|c| c.k_start + c.states.len() as i64 - 1)
+            .max()
+            .unwrap_or(k_lo);
+        let n = ((k_hi - k_lo) / BLOCK + 1).max(0) as usize;
+        let mut blocks = vec![Vec::new(); n];
+        for (i, c) in columns.iter().enumerate() {
+            let (b0, b1) = (
+                (c.k_start - k_lo) / BLOCK,
+                (c.k_start + c.states.len() as i64 - 1 - k_lo) / BLOCK,
+            );
+            for b in &mut blocks[b0 as usize..=b1 as usize] {
+                b.push(i as u32);
+            }
+        }
+        Grid {
+            step_s,
+            columns,
+            k_lo,
+            blocks,
+        }
+    }
 }
 
 /// The actors other than the ego (tracks or gap-free segments of them; the window's `other` is
@@ -115,7 +150,7 @@ impl<'a> Traffic<'a> {
                 })
             })
             .collect();
-        self.grid = Some(Grid { step_s, columns });
+        self.grid = Some(Grid::new(step_s, columns));
         self
     }
 
@@ -137,7 +172,12 @@ impl<'a> Traffic<'a> {
             let k = kf.round();
             if ((k - kf) * g.step_s).abs() <= GRID_TOL_S {
                 let k = k as i64;
-                for c in &g.columns {
+                let b = (k - g.k_lo).div_euclid(BLOCK);
+                if k < g.k_lo || b as usize >= g.blocks.len() {
+                    return;
+                }
+                for &ci in &g.blocks[b as usize] {
+                    let c = &g.columns[ci as usize];
                     let i = k - c.k_start;
                     if i >= 0 && (i as usize) < c.states.len() {
                         f(&c.states[i as usize]);
@@ -192,5 +232,45 @@ mod tests {
         let mut n = 0;
         grid.for_each_at(&road, 8.2, |_| n += 1);
         assert_eq!(n, 0, "outside the tracks");
+    }
+
+    /// Tracks that live at different times (a long log of short scenarios): the grid's blocks
+    /// give each query exactly the tracks present, in the same order as interpolation.
+    #[test]
+    fn the_grid_finds_short_tracks_across_a_long_log() {
+        let f = frame(&[Script::new(0, 0.0, 0.0, 25.0)], 0.05, 120.0);
+        let ego = f.track(0).unwrap();
+        let road = RoadFrame::from_track(&ego, 3.5);
+        // Three others, each present for 20-30 s at other times (the grid step 0.2 s: blocks of
+        // 64 steps are 12.8 s).
+        let mut b = mlcp_frame::FrameBuilder::new().trusted();
+        for (id, t0, t1, y) in [
+            (1u64, 0.0, 30.0, 3.5),
+            (2, 25.0, 50.0, -3.5),
+            (3, 80.0, 100.0, 3.5),
+        ] {
+            let mut k = 0;
+            loop {
+                let t = t0 + k as f64 * 0.05;
+                if t > t1 {
+                    break;
+                }
+                let mut s = Script::new(id, 10.0, y, 25.0).sample(t);
+                s.t = t;
+                b.push_sample(s);
+                k += 1;
+            }
+        }
+        let others = b.finish().unwrap().0;
+        let tracks = others.tracks();
+        let plain = Traffic::new(tracks.clone());
+        let grid = Traffic::new(tracks).with_grid(&road, 0.2, 0.0, 120.0);
+        for k in 0..600 {
+            let t = k as f64 * 0.2;
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            plain.for_each_at(&road, t, |n| a.push(n.actor_id));
+            grid.for_each_at(&road, t, |n| b.push(n.actor_id));
+            assert_eq!(a, b, "t = {t}");
+        }
     }
 }

@@ -21,9 +21,12 @@ fn overlap_at(a: &ActorTrack, b: &ActorTrack, t: f64) -> bool {
     }
 }
 
-/// The largest speed (m/s) of the linearly interpolated motion: over all sample segments.
-fn max_segment_speed(tr: &ActorTrack) -> f64 {
-    (1..tr.len())
+/// The largest speed (m/s) of the linearly interpolated motion over the sample segments that
+/// reach into `[lo, hi]`.
+fn max_segment_speed(tr: &ActorTrack, lo: f64, hi: f64) -> f64 {
+    let first = tr.t.partition_point(|&t| t < lo).max(1);
+    let last = tr.t.partition_point(|&t| t <= hi).min(tr.len() - 1);
+    (first..=last)
         .map(|i| {
             let dt = tr.t[i] - tr.t[i - 1];
             let (dx, dy) = (tr.x[i] - tr.x[i - 1], tr.y[i] - tr.y[i - 1]);
@@ -51,7 +54,7 @@ pub fn first_contact_from(a: &ActorTrack, b: &ActorTrack, step_s: f64, from: f64
     if hi < lo {
         return None;
     }
-    let closing = max_segment_speed(a) + max_segment_speed(b);
+    let closing = max_segment_speed(a, lo, hi) + max_segment_speed(b, lo, hi);
     let (mut ca, mut cb) = (Cursor::new(*a), Cursor::new(*b));
     let mut prev = lo;
     let mut t = lo;

@@ -87,6 +87,11 @@ fn max_segment_speed(tr: &ActorTrack) -> f64 {
 /// close at their top speeds until the next check. Boxes that overlap at the first common
 /// sample give `None`: no approach was recorded.
 pub fn first_impact(a: &ActorTrack, b: &ActorTrack) -> Option<Impact> {
+    first_impact_at_speeds(a, b, max_segment_speed(a) + max_segment_speed(b))
+}
+
+/// [`first_impact`] with the two tracks' top speeds summed (`closing`, m/s) given.
+fn first_impact_at_speeds(a: &ActorTrack, b: &ActorTrack, closing: f64) -> Option<Impact> {
     if a.is_empty() || b.is_empty() {
         return None;
     }
@@ -96,7 +101,6 @@ pub fn first_impact(a: &ActorTrack, b: &ActorTrack) -> Option<Impact> {
     if hi < lo {
         return None;
     }
-    let closing = max_segment_speed(a) + max_segment_speed(b);
     let (mut i, mut j) = (
         a.t.partition_point(|&t| t < lo),
         b.t.partition_point(|&t| t < lo),
@@ -150,13 +154,18 @@ pub fn first_impact(a: &ActorTrack, b: &ActorTrack) -> Option<Impact> {
 /// Every pair's first touch among `tracks` (recorded tracks) with a pulse of at least
 /// `min_pulse_mps`, sorted by time then ids.
 pub fn impacts(tracks: &[ActorTrack], min_pulse_mps: f64) -> Vec<Impact> {
+    let top: Vec<f64> = tracks.par_iter().map(max_segment_speed).collect();
+    let top = &top;
     let mut out: Vec<Impact> = (0..tracks.len())
         .into_par_iter()
         .flat_map_iter(|i| {
             let a = &tracks[i];
-            tracks[i + 1..]
-                .iter()
-                .filter_map(move |b| first_impact(a, b))
+            (i + 1..tracks.len())
+                .filter(move |&j| {
+                    let (b0, b1) = tracks[j].time_range();
+                    !a.is_empty() && a.t[0] <= b1 && b0 <= a.t[a.len() - 1]
+                })
+                .filter_map(move |j| first_impact_at_speeds(a, &tracks[j], top[i] + top[j]))
                 .filter(move |i| i.pulse_mps >= min_pulse_mps)
         })
         .collect();
