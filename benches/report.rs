@@ -131,6 +131,7 @@ fn write_scan(dir: &Path) {
             details.push(EventDetail {
                 number: k as u64 + 1,
                 severity: *sev,
+                grade: None,
             });
         }
         let n_alerts = evs.iter().filter(|e| e.0.kind == EventKind::Alert).count() as u64;

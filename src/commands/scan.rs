@@ -13,6 +13,7 @@ use mlcp_frame::TrajectoryFrame;
 use mlcp_ingest::ReadOptions;
 use mlcp_model::{ModelSource, MODEL_ENV};
 use mlcp_scan::config::{parse_class_list, parse_ego_size, ClassList, PolicyConfig, ScanConfig};
+use mlcp_scan::grade::{grade_alert, Graded};
 use mlcp_scan::or_ttc::horizon;
 use mlcp_scan::report::{
     events_frame_detailed, logs_frame_detailed, render_table, traces_frame, EventDetail,
@@ -279,12 +280,14 @@ impl FileResult {
 type Numbered = (Vec<LogEvent>, Vec<EventDetail>, Vec<EventTrace>);
 
 /// Numbers the events of one log (1-based, in `LogScan.events` order), with their severity and
-/// trace, read from the frame while it is still in memory. Each ego's road frame (and traffic
-/// grid) is built once; the events' severities and traces run in parallel.
+/// trace, read from the frame while it is still in memory, and each alert's grade from the
+/// recorded frame `raw` ([`mlcp_scan::grade`]). Each ego's road frame (and traffic grid) is
+/// built once; the events' severities, traces and grades run in parallel.
 fn log_events(
     name: &str,
     start_ns: Option<i64>,
     frame: &TrajectoryFrame,
+    raw: &TrajectoryFrame,
     scan: LogScan,
     scorer: &dyn WindowScorer,
     settings: &ScanSettings,
@@ -293,6 +296,8 @@ fn log_events(
     let tracks = frame.tracks();
     let max_gap_s = settings.conditioning.max_gap_s;
     let track_of = |id: u64| tracks.iter().find(|t| t.actor_id == id).copied();
+    let raw_tracks = raw.tracks();
+    let raw_of = |id: u64| raw_tracks.iter().find(|t| t.actor_id == id).copied();
     let mut ego_ids: Vec<u64> = scan.events.iter().map(|e| e.ego_id).collect();
     ego_ids.sort_unstable();
     ego_ids.dedup();
@@ -325,12 +330,17 @@ fn log_events(
             Some((id, road, traffic))
         })
         .collect();
-    let figures: Vec<(f64, Severity, Vec<TracePoint>)> = scan
+    type Figures = (f64, Severity, Vec<TracePoint>, Option<Graded>);
+    let figures: Vec<Figures> = scan
         .events
         .par_iter()
         .map(|event| {
             let pair = (track_of(event.ego_id), track_of(event.other_id));
             let road = roads.iter().find(|(id, ..)| *id == event.ego_id);
+            let grade = match (raw_of(event.ego_id), raw_of(event.other_id)) {
+                (Some(e), Some(o)) => grade_alert(event, &e, &o, lead, settings.merge_gap_s),
+                _ => None,
+            };
             match (pair, road) {
                 ((Some(e), Some(o)), Some((_, road, traffic))) => {
                     let contact = collision::first_contact(&e, &o, settings.contact_step_s);
@@ -338,12 +348,14 @@ fn log_events(
                         road.lane_width,
                         severity(event, lead, &e, &o),
                         trace(event, road, traffic, &e, &o, contact, scorer, settings),
+                        grade,
                     )
                 }
                 _ => (
                     settings.proximity.lane_width_m,
                     Severity::default(),
                     Vec::new(),
+                    grade,
                 ),
             }
         })
@@ -351,7 +363,7 @@ fn log_events(
     let mut events = Vec::with_capacity(scan.events.len());
     let mut details = Vec::with_capacity(scan.events.len());
     let mut traces = Vec::with_capacity(scan.events.len());
-    for (i, (event, (lane_width_m, sev, points))) in
+    for (i, (event, (lane_width_m, sev, points, grade))) in
         scan.events.into_iter().zip(figures).enumerate()
     {
         let number = i as u64 + 1;
@@ -370,6 +382,7 @@ fn log_events(
         details.push(EventDetail {
             number,
             severity: sev,
+            grade,
         });
     }
     (events, details, traces)
@@ -439,6 +452,7 @@ pub(super) fn scan_file(
                 &name,
                 row.start_time_ns,
                 &conditioned.frame,
+                &conditioned.raw,
                 s,
                 scorer,
                 settings,

@@ -84,3 +84,9 @@ pub fn csv_rows(text: &str) -> Vec<std::collections::HashMap<String, String>> {
         })
         .collect()
 }
+
+/// Whether a line of `events.csv` is an event of `kind` (its fifth field; the fields before it,
+/// log, event and ids, hold no comma in these tests).
+pub fn kind_is(line: &str, kind: &str) -> bool {
+    line.split(',').nth(4) == Some(kind)
+}

@@ -1,7 +1,7 @@
 //! The recorded-traffic corpus (`validation/recorded/`: NGSIM scenes as CommonRoad files from
 //! public repositories) and `eval --experiment real-traffic` on it, run through the binary.
 
-use crate::common::{csv_rows, stderr, stdout, Workdir};
+use crate::common::{self, csv_rows, stderr, stdout, Workdir};
 use sha2::{Digest, Sha256};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -199,7 +199,10 @@ fn scanning_the_recorded_corpus_reports_no_crash_and_labels_the_overlaps() {
     assert!(logs.iter().all(|r| r["status"] == "ok"), "{logs:?}");
     // The evidence column is JSON with commas: the lines are read as they are.
     let text = std::fs::read_to_string(out.join("events.csv")).unwrap();
-    let collisions: Vec<&str> = text.lines().filter(|l| l.contains(",collision,")).collect();
+    let collisions: Vec<&str> = text
+        .lines()
+        .filter(|l| common::kind_is(l, "collision"))
+        .collect();
     assert!(collisions.len() <= 2, "{collisions:#?}");
     for c in &collisions {
         let raw: f64 = c

@@ -109,7 +109,7 @@ fn directory_with_a_corrupt_log_scans_the_rest_and_exits_4() {
     }
     let collision = events
         .lines()
-        .find(|l| l.contains(",collision,"))
+        .find(|l| common::kind_is(l, "collision"))
         .expect("a collision row");
     assert!(
         collision.contains("a_cut_in.csv") && collision.contains(",other,1,cut_in,"),

@@ -40,7 +40,7 @@ fn model_alerts_cut_ins_ahead_and_stays_quiet_on_safe_logs() {
     let events = std::fs::read_to_string(w.path("out/events.csv")).unwrap();
     let collisions: Vec<&str> = events
         .lines()
-        .filter(|l| l.contains(",collision,"))
+        .filter(|l| common::kind_is(l, "collision"))
         .collect();
     assert_eq!(collisions.len(), 4, "{events}");
     for c in &collisions {

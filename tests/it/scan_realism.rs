@@ -82,7 +82,10 @@ fn a_recorded_touch_is_listed_as_a_contact_not_counted_as_a_collision() {
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("{line}"));
     assert!(depth > 0.01 && depth < 0.02, "{line}");
-    assert!(!text.contains(",collision,"), "{text}");
+    assert!(
+        !text.lines().any(|l| common::kind_is(l, "collision")),
+        "{text}"
+    );
     let summary: serde_json::Value = serde_json::from_str(&read(&w, "o/summary.json")).unwrap();
     assert_eq!(summary["events"]["collisions"], 0);
     assert_eq!(summary["events"]["contacts"], 1);

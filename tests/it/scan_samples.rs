@@ -538,7 +538,7 @@ fn outputs_carry_each_logs_wall_clock_time() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(w.path("out/summary.json")).unwrap())
             .unwrap();
-    assert_eq!(summary["schema_version"], 2);
+    assert_eq!(summary["schema_version"], 3);
 }
 
 /// `summary.json`'s `timing` says where the time went: every phase is there, none is negative,

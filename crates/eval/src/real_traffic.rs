@@ -12,22 +12,16 @@ use crate::corpus::Part;
 use crate::error::{bail, Context, EvalError};
 use mlcp_fault::FaultConfig;
 use mlcp_features::condition::condition_frame;
-use mlcp_frame::{ActorTrack, TrajectoryFrame};
+use mlcp_frame::TrajectoryFrame;
 use mlcp_ingest::{read_log, ReadOptions};
 use mlcp_report::stats::Rate;
-use mlcp_scan::{scan_conditioned, EgoChoice, EventKind, ScanSettings, TtcRule, WindowScorer};
+use mlcp_scan::{scan_conditioned, EgoChoice, EventKind, ScanSettings, WindowScorer};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-/// An alert whose pair came within this time to collision (s, constant velocity) is a serious
-/// conflict.
-pub const SERIOUS_TTC_S: f64 = 1.5;
-/// An alert whose pair came within this distance (m, box to box) is a serious conflict.
-pub const SERIOUS_GAP_M: f64 = 0.5;
-/// The longest time to collision measured after the fact (s); longer ones read as this.
-const MEASURED_TTC_S: f64 = 10.0;
+pub use mlcp_scan::grade::{closest_approach, SERIOUS_GAP_M, SERIOUS_TTC_S};
 
 /// One recorded scene of the corpus.
 #[derive(Clone, Debug)]
@@ -169,31 +163,6 @@ pub struct SceneResult {
     pub contacts: usize,
     /// Why the scene could not be scanned, if it could not.
     pub error: Option<String>,
-}
-
-/// The closest approach of `ego` and `other` in the recorded data over `[from, to]`, at every
-/// recorded sample of the ego there: (smallest exact box distance, smallest constant-velocity
-/// time to collision).
-pub fn closest_approach(ego: &ActorTrack, other: &ActorTrack, from: f64, to: f64) -> (f64, f64) {
-    let ttc = TtcRule {
-        ttc_s: MEASURED_TTC_S,
-        ..TtcRule::default()
-    };
-    let mut gap = f64::INFINITY;
-    let mut min_ttc = MEASURED_TTC_S;
-    let lo = from.max(other.time_range().0);
-    let hi = to.min(other.time_range().1);
-    for (i, &t) in ego.t.iter().enumerate() {
-        if t < lo || t > hi {
-            continue;
-        }
-        let (Some(o), e) = (other.at(t), ego.sample(i)) else {
-            continue;
-        };
-        gap = gap.min(e.obb().distance(&o.obb()));
-        min_ttc = min_ttc.min(ttc.ttc(&e, &o));
-    }
-    (gap, min_ttc)
 }
 
 /// Scans one scene, each vehicle as the ego, and judges every alert from `raw`.
@@ -614,7 +583,6 @@ pub fn plot_sweep(r: &RealTraffic, stem: &Path) -> Result<(), EvalError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use mlcp_testkit::scripted::{frame, Script};
 
     #[test]
     fn manifest_rows_and_bad_names() {
@@ -631,27 +599,5 @@ mod tests {
         let missing = "file,part,dataset\na.xml,reported,d\n";
         let e = parse_manifest(missing, Path::new("m.csv")).unwrap_err();
         assert!(format!("{e:#}").contains("road_type"), "{e:#}");
-    }
-
-    #[test]
-    fn closest_approach_measures_gap_and_constant_velocity_ttc() {
-        // The ego closes at 5 m/s on a leader 20 m ahead (centres): the gap between the boxes
-        // shrinks from 15.5 m (cars 4.5 m long) and the TTC from 3.1 s.
-        let f = frame(
-            &[
-                Script::new(0, 0.0, 0.0, 25.0),
-                Script::new(1, 20.0, 0.0, 20.0),
-            ],
-            0.1,
-            2.0,
-        );
-        let (e, o) = (f.track(0).unwrap(), f.track(1).unwrap());
-        let (gap, ttc) = closest_approach(&e, &o, 0.0, 1.0);
-        let l = e.length[0];
-        assert!((gap - (20.0 - l - 5.0)).abs() < 0.05, "{gap}");
-        assert!((ttc - (20.0 - l - 5.0) / 5.0).abs() < 0.06, "{ttc}");
-        // Outside both tracks: nothing measured.
-        let (gap, ttc) = closest_approach(&e, &o, 50.0, 60.0);
-        assert!(gap.is_infinite() && ttc == MEASURED_TTC_S);
     }
 }

@@ -24,6 +24,10 @@ pub struct FamilyRow {
     pub recall_3s: f64,
     pub near_misses: usize,
     pub near_misses_alerted: usize,
+    /// The alerted near misses by grade ([`mlcp_scan::grade`]): an alert there marked a serious
+    /// conflict (within 1.5 s of contact or 0.5 m), or none did.
+    pub near_misses_alerted_serious: usize,
+    pub near_misses_alerted_no_conflict: usize,
 }
 
 impl FamilyRow {
@@ -34,6 +38,8 @@ impl FamilyRow {
         self.alerted_3s += r.alerted_3s;
         self.near_misses += r.near_miss_logs;
         self.near_misses_alerted += r.near_miss_logs_alerted;
+        self.near_misses_alerted_serious += r.near_miss_logs_alerted_serious;
+        self.near_misses_alerted_no_conflict += r.near_miss_logs_alerted_no_conflict;
         self.recall_1s = ratio(self.alerted_1s, self.collisions);
         self.recall_3s = ratio(self.alerted_3s, self.collisions);
     }

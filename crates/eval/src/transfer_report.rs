@@ -26,12 +26,12 @@ fn frac(a: usize, b: usize) -> String {
 }
 
 fn side_by_side_rows(s: &mut String, results: &[ScorerResult]) {
-    s.push_str("| scorer | threshold | family | collisions | detected | recall ≥ 1 s | recall ≥ 3 s | near misses alerted |\n|---|---|---|---|---|---|---|---|\n");
+    s.push_str("| scorer | threshold | family | collisions | detected | recall ≥ 1 s | recall ≥ 3 s | near misses alerted | of them: serious conflict / none |\n|---|---|---|---|---|---|---|---|---|\n");
     for r in results {
         for f in &r.families {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} / {} |",
                 r.scorer,
                 num(r.threshold),
                 f.family,
@@ -40,6 +40,8 @@ fn side_by_side_rows(s: &mut String, results: &[ScorerResult]) {
                 frac(f.alerted_1s, f.collisions),
                 frac(f.alerted_3s, f.collisions),
                 frac(f.near_misses_alerted, f.near_misses),
+                f.near_misses_alerted_serious,
+                f.near_misses_alerted_no_conflict,
             );
         }
     }
@@ -155,12 +157,12 @@ fn scorer_name(s: CurveScorer) -> &'static str {
 
 /// Per scorer and family, as CSV.
 pub fn families_csv(t: &Transfer) -> String {
-    let mut s = String::from("scorer,threshold,family,collisions,detected,alerted_1s,alerted_3s,recall_1s,recall_3s,near_misses,near_misses_alerted,ordinary_hours,ordinary_alerts,false_alerts_per_hour\n");
+    let mut s = String::from("scorer,threshold,family,collisions,detected,alerted_1s,alerted_3s,recall_1s,recall_3s,near_misses,near_misses_alerted,ordinary_hours,ordinary_alerts,false_alerts_per_hour,near_misses_alerted_serious,near_misses_alerted_no_conflict\n");
     for r in &t.side_by_side {
         for f in &r.families {
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 r.scorer,
                 r.threshold,
                 f.family,
@@ -174,7 +176,9 @@ pub fn families_csv(t: &Transfer) -> String {
                 f.near_misses_alerted,
                 r.ordinary_hours,
                 r.ordinary_alerts,
-                r.false_alerts_per_hour
+                r.false_alerts_per_hour,
+                f.near_misses_alerted_serious,
+                f.near_misses_alerted_no_conflict
             );
         }
     }
@@ -387,6 +391,8 @@ mod tests {
                 recall_3s: 0.0,
                 near_misses: 2,
                 near_misses_alerted: 1,
+                near_misses_alerted_serious: 1,
+                near_misses_alerted_no_conflict: 0,
             }],
             ordinary_logs: 1,
             ordinary_hours: 0.5,

@@ -484,6 +484,7 @@ mod tests {
             min_gap_m: Some(0.0),
             min_ttc_s: None,
             evidence: String::new(),
+            grade: None,
         }
     }
 

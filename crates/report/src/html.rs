@@ -78,7 +78,7 @@ fn group_row(out: &mut String, p: &str, g: &GroupStats, baseline: bool) {
     let _ = write!(
         out,
         "<tr><td class=\"t\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
-         <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>",
+         <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} ({})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>",
         esc(&g.name),
         i(&format!("{p}/logs/read"), g.logs.read),
         i(&format!("{p}/logs/failed"), g.logs.failed),
@@ -90,6 +90,12 @@ fn group_row(out: &mut String, p: &str, g: &GroupStats, baseline: bool) {
         i(&format!("{p}/counts/at_fault_collisions"), g.counts.at_fault_collisions),
         rate(&format!("{p}/rates/alerts_per_1k"), &g.rates.alerts_per_1k),
         rate(&format!("{p}/rates/alerts_per_hour"), &g.rates.alerts_per_hour),
+        i(&format!("{p}/counts/serious_conflicts"), g.counts.serious_conflicts),
+        i(&format!("{p}/counts/graded_alerts"), g.counts.graded_alerts),
+        rate(
+            &format!("{p}/rates/serious_conflicts_per_hour"),
+            &g.rates.serious_conflicts_per_hour
+        ),
         rate(&format!("{p}/rates/collisions_per_1m"), &g.rates.collisions_per_1m),
         rate(
             &format!("{p}/rates/at_fault_collisions_per_1m"),
@@ -125,6 +131,7 @@ fn rates_table(out: &mut String, r: &Report) {
         "<table id=\"rates\"><tr><th class=\"t\">group</th><th>logs read</th><th>logs failed</th>\
          <th>hours</th><th>{u}</th><th>actors met</th><th>alerts</th><th>collisions</th>\
          <th>ego at fault</th><th>alerts / 1,000 {u} [95 % CI]</th><th>alerts / h [95 % CI]</th>\
+         <th>serious conflicts (of graded alerts)</th><th>serious conflicts / h [95 % CI]</th>\
          <th>collisions / million {u} [95 % CI]</th><th>at-fault collisions / million {u} [95 % CI]</th>\
          <th>note</th>{}</tr>",
         if base {

@@ -73,6 +73,9 @@ pub struct EventRec {
     pub min_ttc_s: Option<f64>,
     /// The fault rules' evidence (JSON text from the scan).
     pub evidence: String,
+    /// An alert's grade (`collision`, `serious_conflict`, `no_conflict`; scan outputs of schema
+    /// version 3 on), else `None`.
+    pub grade: Option<String>,
 }
 
 /// Everything loaded from the scan folders.
@@ -339,6 +342,12 @@ fn read_events(dir: &Path, scan: usize) -> Result<Vec<EventRec>, ReportError> {
     );
     let (fault, rule) = (c.strs("at_fault", false)?, c.strs("rule", false)?);
     let evidence = c.strs("evidence", false)?;
+    // Scans before schema version 3 have no grades.
+    let grade = if df.column("grade").is_ok() {
+        c.strs("grade", false)?
+    } else {
+        vec![None; df.height()]
+    };
     let mut seen: HashMap<String, u64> = HashMap::new();
     let mut out = Vec::with_capacity(df.height());
     for i in 0..df.height() {
@@ -386,6 +395,7 @@ fn read_events(dir: &Path, scan: usize) -> Result<Vec<EventRec>, ReportError> {
             min_gap_m: gap[i],
             min_ttc_s: ttc[i],
             evidence: evidence[i].clone().unwrap_or_default(),
+            grade: grade[i].clone().filter(|g| !g.is_empty()),
         });
     }
     Ok(out)

@@ -23,7 +23,7 @@ fn ratio(r: &Ratio) -> String {
 fn group_row(out: &mut String, g: &GroupStats, baseline: bool) {
     let _ = write!(
         out,
-        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} of {} | {} | {} | {} |",
         esc(&g.name),
         int(g.logs.read),
         int(g.logs.failed),
@@ -35,6 +35,9 @@ fn group_row(out: &mut String, g: &GroupStats, baseline: bool) {
         int(g.counts.at_fault_collisions),
         rate(&g.rates.alerts_per_1k),
         rate(&g.rates.alerts_per_hour),
+        int(g.counts.serious_conflicts),
+        int(g.counts.graded_alerts),
+        rate(&g.rates.serious_conflicts_per_hour),
         rate(&g.rates.collisions_per_1m),
         rate(&g.rates.at_fault_collisions_per_1m),
     );
@@ -113,9 +116,9 @@ pub fn render(r: &Report, title: &str, plots: &[(String, String)]) -> String {
     let base = r.baseline_per_1m.is_some();
     let _ = write!(
         o,
-        "| group | logs read | logs failed | hours | {u} | actors met | alerts | collisions | ego at fault | alerts / 1,000 {u} [95 % CI] | alerts / h [95 % CI] | collisions / million {u} [95 % CI] | at-fault collisions / million {u} [95 % CI] |{}\n|{}\n",
+        "| group | logs read | logs failed | hours | {u} | actors met | alerts | collisions | ego at fault | alerts / 1,000 {u} [95 % CI] | alerts / h [95 % CI] | serious conflicts (of graded alerts) | serious conflicts / h [95 % CI] | collisions / million {u} [95 % CI] | at-fault collisions / million {u} [95 % CI] |{}\n|{}\n",
         if base { " collision ratio to baseline | at-fault ratio to baseline |" } else { "" },
-        "---|".repeat(if base { 15 } else { 13 })
+        "---|".repeat(if base { 17 } else { 15 })
     );
     group_row(&mut o, &r.fleet, base);
     for g in &r.groups {

@@ -90,6 +90,11 @@ pub struct Counts {
     pub at_fault_collisions: u64,
     /// Collisions preceded by an alert.
     pub alerted_collisions: u64,
+    /// Alerts graded `serious_conflict`: no collision followed, but the pair came within 1.5 s
+    /// of contact or 0.5 m ([`mlcp_scan::grade`]).
+    pub serious_conflicts: u64,
+    /// Alerts with a grade (scans of schema version 3 on); the others' grades are unknown.
+    pub graded_alerts: u64,
 }
 
 /// The rates of a group (per 1,000 / 1,000,000 of the report's unit, per hour).
@@ -99,6 +104,9 @@ pub struct Rates {
     pub alerts_per_hour: Rate,
     pub collisions_per_1m: Rate,
     pub at_fault_collisions_per_1m: Rate,
+    /// Serious conflicts per 1,000 of the unit and per hour.
+    pub serious_conflicts_per_1k: Rate,
+    pub serious_conflicts_per_hour: Rate,
 }
 
 /// Ratios of a group's collision rates to the baseline.
@@ -182,6 +190,9 @@ impl Acc {
             self.counts.alerted_collisions += u64::from(e.lead_time_s.is_some());
         } else {
             self.counts.alerts += 1;
+            self.counts.graded_alerts += u64::from(e.grade.is_some());
+            self.counts.serious_conflicts +=
+                u64::from(e.grade.as_deref() == Some("serious_conflict"));
         }
     }
     fn finish(self, name: String, o: &ReportOptions) -> GroupStats {
@@ -192,6 +203,8 @@ impl Acc {
             alerts_per_hour: Rate::new(c.alerts, self.hours, 1.0, o.level),
             collisions_per_1m: Rate::new(c.collisions, distance, 1e6, o.level),
             at_fault_collisions_per_1m: Rate::new(c.at_fault_collisions, distance, 1e6, o.level),
+            serious_conflicts_per_1k: Rate::new(c.serious_conflicts, distance, 1e3, o.level),
+            serious_conflicts_per_hour: Rate::new(c.serious_conflicts, self.hours, 1.0, o.level),
         };
         let baseline = o.baseline.map(|b| BaselineRatios {
             collisions: rates.collisions_per_1m.ratio_to(b),

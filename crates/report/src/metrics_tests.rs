@@ -52,6 +52,7 @@ fn event(scan: usize, log: &str, collision: bool, fault: &str, lead: Option<f64>
         min_gap_m: Some(0.5),
         min_ttc_s: Some(1.2),
         evidence: r#"{"blame_t":0.5}"#.into(),
+        grade: None,
     }
 }
 
@@ -211,4 +212,24 @@ fn empty_failed_zero_exposure_and_mixed_models_are_notices_not_nans() {
         n.message.contains("s1") && n.message.contains("s2"),
         "{n:?}"
     );
+}
+
+/// Alerts graded a serious conflict are counted and rated per hour beside the alerts; alerts
+/// without a grade (older scans) count as ungraded, not as conflicts.
+#[test]
+fn serious_conflicts_are_counted_per_exposure() {
+    let mut set = fleet_set();
+    set.events[0].grade = Some("collision".into());
+    set.events[2].grade = Some("serious_conflict".into());
+    let mut extra = event(1, "v2/d.mcap", false, "other", None);
+    extra.grade = Some("no_conflict".into());
+    set.events.push(extra);
+    set.events.push(event(1, "v2/d.mcap", false, "other", None));
+    let r = build(&set, &ReportOptions::default());
+    let f = &r.fleet;
+    assert_eq!(f.counts.alerts, 4);
+    assert_eq!(f.counts.graded_alerts, 3);
+    assert_eq!(f.counts.serious_conflicts, 1);
+    // 1 conflict in 4 h.
+    assert_eq!(f.rates.serious_conflicts_per_hour.value, Some(0.25));
 }

@@ -36,6 +36,10 @@ pub struct EvalReport {
     pub false_alerts_per_hour: f64,
     pub near_miss_logs: usize,
     pub near_miss_logs_alerted: usize,
+    /// Alerted near misses with an alert graded a serious conflict ([`crate::grade`]: the pair
+    /// came within 1.5 s of contact or 0.5 m over the alert's horizon), and the rest.
+    pub near_miss_logs_alerted_serious: usize,
+    pub near_miss_logs_alerted_no_conflict: usize,
     pub fault_known: usize,
     pub fault_right: usize,
     pub fault_accuracy: f64,
@@ -73,7 +77,8 @@ pub fn evaluate(
     };
     let mut lead_sum = 0.0;
     let mut lead_n = 0usize;
-    for (s, (_, truth)) in scans.iter().zip(logs) {
+    let (lead, merge) = (scorer.timing().lead_s, settings.merge_gap_s);
+    for (s, (frame, truth)) in scans.iter().zip(logs) {
         r.n_logs += 1;
         let alerts = s.n_alerts();
         match truth.kind.as_str() {
@@ -84,6 +89,18 @@ pub fn evaluate(
             "near_miss" => {
                 r.near_miss_logs += 1;
                 r.near_miss_logs_alerted += usize::from(alerts > 0);
+                let serious = s.events.iter().any(|e| {
+                    let (Some(a), Some(b)) = (frame.track(e.ego_id), frame.track(e.other_id))
+                    else {
+                        return false;
+                    };
+                    crate::grade::grade_alert(e, &a, &b, lead, merge)
+                        .is_some_and(|g| g.grade != crate::grade::Grade::NoConflict)
+                });
+                if alerts > 0 {
+                    r.near_miss_logs_alerted_serious += usize::from(serious);
+                    r.near_miss_logs_alerted_no_conflict += usize::from(!serious);
+                }
             }
             _ => {}
         }

@@ -48,6 +48,7 @@ mod dedup;
 pub mod evaluate;
 pub mod events;
 pub mod exposure;
+pub mod grade;
 mod model;
 pub mod or_ttc;
 mod pair;

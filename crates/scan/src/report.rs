@@ -41,7 +41,7 @@ pub struct LogEvent {
 
 /// Version of the scan's output tables (`events`, `logs`, `traces`), written to `summary.json`
 /// as `schema_version`; `docs/formats.md`, "Scan outputs", lists the columns of each version.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// The type of every absolute time in the outputs: nanoseconds since the Unix epoch, UTC.
 pub fn timestamp_type() -> DataType {
@@ -76,6 +76,8 @@ fn timestamps(name: &str, ns: Vec<Option<i64>>) -> PolarsResult<Column> {
 pub struct EventDetail {
     pub number: u64,
     pub severity: Severity,
+    /// An alert's grade ([`crate::grade`]); `None` for other events.
+    pub grade: Option<crate::grade::Graded>,
 }
 
 /// Event numbers by order within each log (the numbering when no details are given).
@@ -135,6 +137,20 @@ pub fn events_frame_detailed(
     };
     let sev = |g: fn(&Severity) -> Option<f64>| match details {
         Some(d) => d.iter().map(|x| g(&x.severity)).collect::<Vec<_>>(),
+        None => vec![None; rows.len()],
+    };
+    let graded = |g: fn(&crate::grade::Graded) -> f64| match details {
+        Some(d) => d
+            .iter()
+            .map(|x| x.grade.as_ref().map(g).filter(|v| v.is_finite()))
+            .collect::<Vec<_>>(),
+        None => vec![None; rows.len()],
+    };
+    let grades: Vec<Option<&str>> = match details {
+        Some(d) => d
+            .iter()
+            .map(|x| x.grade.map(|g| g.grade.as_str()))
+            .collect(),
         None => vec![None; rows.len()],
     };
     let cols = vec![
@@ -202,6 +218,9 @@ pub fn events_frame_detailed(
                 })
                 .collect(),
         )?,
+        Column::new("grade".into(), grades),
+        Column::new("closest_gap_m".into(), graded(|g| g.closest_gap_m)),
+        Column::new("closest_ttc_s".into(), graded(|g| g.closest_ttc_s)),
     ];
     DataFrame::new_infer_height(cols)
 }
@@ -575,6 +594,7 @@ mod tests {
                     min_ttc_s: Some(0.4),
                     ..Severity::default()
                 },
+                grade: None,
             },
             EventDetail::default(),
         ];
