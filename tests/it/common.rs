@@ -68,21 +68,30 @@ pub fn exists(p: &Path) -> bool {
 /// one holding commas (the events' JSON `evidence`) is cut: read only the columns before it.
 pub fn csv_rows(text: &str) -> Vec<std::collections::HashMap<String, String>> {
     let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap_or_default()
-        .split(',')
-        .map(str::to_string)
-        .collect();
+    let header = csv_fields(lines.next().unwrap_or_default());
     lines
-        .map(|l| {
-            header
-                .iter()
-                .cloned()
-                .zip(l.split(',').map(str::to_string))
-                .collect()
-        })
+        .map(|l| header.iter().cloned().zip(csv_fields(l)).collect())
         .collect()
+}
+
+/// The fields of one CSV line: commas inside double quotes belong to the field, `""` inside
+/// quotes is one quote (RFC 4180, one line per record).
+pub fn csv_fields(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
 }
 
 /// Whether a line of `events.csv` is an event of `kind` (its fifth field; the fields before it,

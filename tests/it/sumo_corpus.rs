@@ -252,6 +252,23 @@ fn eval_transfer_writes_its_reports_on_the_validation_part() {
         n_coll.to_string(),
         "every collision found"
     );
+    // The bundled union beside its parts alone: the model at the union's threshold, and the
+    // union's own TTC rule; each part alerts no more collisions ≥ 1 s ahead than the union.
+    let all = |name: &str| {
+        fams.iter()
+            .find(|r| r["scorer"] == name && r["family"] == "all")
+            .unwrap_or_else(|| panic!("{name}: {fams:?}"))
+            .clone()
+    };
+    let union = all("mlcp:default@0.55|ttc<2.0s,lat1.5s,accel");
+    let (model, ttc_part) = (all("mlcp:default"), all("ttc<2.0s,lat1.5s,accel"));
+    assert_eq!(model["threshold"], "0.55");
+    let n =
+        |r: &std::collections::HashMap<String, String>| r["alerted_1s"].parse::<usize>().unwrap();
+    assert!(
+        n(&model) <= n(&union) && n(&ttc_part) <= n(&union),
+        "{fams:?}"
+    );
     let curve = rows(&std::fs::read_to_string(w.path("ev/transfer_curve.csv")).unwrap());
     assert!(
         curve.iter().any(|r| r["scorer"] == "mlcp") && curve.iter().any(|r| r["scorer"] == "ttc")

@@ -336,7 +336,8 @@ pub struct Labels<'a> {
 }
 
 /// Runs the experiment: `mlcp` at `mlcp_threshold` (its stored one) and the TTC rule side by
-/// side, then the sweep. Logs are scanned in parallel, their pairs sequentially.
+/// side (then, for a union, the union's model alone at its threshold and the union's TTC rule
+/// alone), then the sweep. Logs are scanned in parallel, their pairs sequentially.
 pub fn run(
     logs: &[CorpusLog],
     mlcp: &dyn WindowScorer,
@@ -397,6 +398,14 @@ pub fn run(
     let n_collisions = m.all().collisions;
     let paired = (n_collisions > 0)
         .then(|| Paired::new(n_collisions, &m.alerted_1s_logs, &t.alerted_1s_logs));
+    let ttc_recall_1s = t.all().recall_1s;
+    let mut side_by_side = vec![m, t];
+    // A union's parts alone beside it: the model at the union's threshold, and the union's own
+    // TTC rule (its horizon, lateral cap and extrapolation).
+    if let Some((model, th, rule)) = mlcp.union_parts() {
+        side_by_side.push(score(logs, &truths, model, th, &at(Some(th)), fault)?);
+        side_by_side.push(score(logs, &truths, &rule, rule.ttc_s, &base, fault)?);
+    }
     Ok(Transfer {
         paired,
         part: labels.part.into(),
@@ -404,8 +413,8 @@ pub fn run(
         n_logs: logs.len(),
         model: labels.model.into(),
         mlcp_recall_at_ttc_near_miss_rate: best,
-        ttc_recall_1s: t.all().recall_1s,
-        side_by_side: vec![m, t],
+        ttc_recall_1s,
+        side_by_side,
         curve,
     })
 }

@@ -163,7 +163,7 @@ pub fn families_csv(t: &Transfer) -> String {
             let _ = writeln!(
                 s,
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                r.scorer,
+                crate::report::csv_field(&r.scorer),
                 r.threshold,
                 f.family,
                 f.collisions,

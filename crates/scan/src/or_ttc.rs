@@ -327,6 +327,9 @@ impl WindowScorer for OrTtc {
     fn alert_level(&self, p: f64) -> f64 {
         self.inner.alert_level(p)
     }
+    fn union_parts(&self) -> Option<(&dyn WindowScorer, f64, TtcRule)> {
+        Some((self.inner.as_ref(), self.threshold(), self.ttc))
+    }
 }
 
 #[cfg(test)]

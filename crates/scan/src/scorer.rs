@@ -73,6 +73,12 @@ pub trait WindowScorer: Send + Sync {
     fn alert_level(&self, p: f64) -> f64 {
         p
     }
+    /// A union's parts ([`super::OrTtc`]): its model scorer, the threshold the model alerts at
+    /// within the union, and its TTC rule, for comparing each part alone with the union;
+    /// `None` for a scorer that is no union.
+    fn union_parts(&self) -> Option<(&dyn WindowScorer, f64, TtcRule)> {
+        None
+    }
     /// Which rule an alert of this scorer comes from ([`Source`]): the model's by default.
     fn source(&self) -> Source {
         Source::MODEL
