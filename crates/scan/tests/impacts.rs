@@ -144,3 +144,51 @@ fn a_bounce_under_tracker_noise_is_still_found() {
         assert!((i.ego_speed_mps - 26.0).abs() < 0.5, "seed {seed}: {i:?}");
     }
 }
+
+/// The bundled simulator's collisions with rigid bodies that bounce
+/// (`mlcp_sim::scenario::simulate_bounce`: equal masses, restitution 0.3), recorded at 10 Hz.
+/// Wherever a recorded sample shows the boxes overlapping, the collision is found in the
+/// simulator's contact step (its first 0.05 s step with overlapping boxes: the exact contact is
+/// in the step before it; 10 ms of slack) and the
+/// ego's speed just before is its last recorded sample's (within 0.5 m/s). Where no 10 Hz sample
+/// falls inside the brief overlap the recording shows no contact at all; those are counted.
+#[test]
+fn the_bundled_simulator_s_bouncing_crashes_are_found_at_the_contact() {
+    use mlcp_sim::scenario::{simulate_bounce, ScenarioKind};
+    let (mut found, mut unseen) = (0, 0);
+    for kind in [ScenarioKind::EgoRearEnd, ScenarioKind::CutInCollision] {
+        for seed in 0..10 {
+            let log = simulate_bounce(kind, seed, 10.0, 0.3);
+            let tc = log.truth.collision_t.expect("a collision");
+            let (_, t_end) = log.frame.time_range();
+            assert!(
+                t_end > tc + 1.5,
+                "{kind:?} {seed}: the rollout goes on after the impact"
+            );
+            let (ego, other) = (log.frame.track(0).unwrap(), log.frame.track(1).unwrap());
+            let recorded = (0..ego.len()).any(|k| {
+                other
+                    .at(ego.t[k])
+                    .is_some_and(|o| ego.sample(k).obb().overlaps(&o.obb()))
+            });
+            if !recorded {
+                unseen += 1;
+                continue;
+            }
+            let what = format!("{kind:?} seed {seed}");
+            let (t, i) = collision_in(&log.frame, &what);
+            // The exact contact lies within the simulator's step before `tc`; 10 ms of slack
+            // for timing it on the extrapolated pre-impact motion.
+            assert!(t <= tc + 1e-6 && t >= tc - 0.06, "{what}: {t} vs step {tc}");
+            let k = ego.t.partition_point(|&s| s < t) - 1;
+            let v_last = ego.vx[k].hypot(ego.vy[k]);
+            assert!(
+                (i.ego_speed_mps - v_last).abs() < 0.5,
+                "{what}: {i:?} vs {v_last}"
+            );
+            found += 1;
+        }
+    }
+    eprintln!("{found} found, {unseen} with no recorded overlap");
+    assert!(found >= 10, "{found} found, {unseen} unseen");
+}

@@ -114,6 +114,48 @@ pub fn simulate_scenario(kind: ScenarioKind, seed: u64) -> ScenarioLog {
     finish(kind, &nominal(kind), &mut rec)
 }
 
+/// [`simulate_scenario`] with rigid bodies that bounce ([`super::world::Bounce`]): the same draw,
+/// recorded at `record_hz`; at the first contact the two vehicles exchange momentum with
+/// `restitution` and the rollout runs 2 s longer (the truth's `collision_t` is the first
+/// simulator step, 0.05 s, at which the boxes overlap). For testing crash forensics on impacts
+/// that a recording shows for a sample or two.
+pub fn simulate_bounce(
+    kind: ScenarioKind,
+    seed: u64,
+    record_hz: f64,
+    restitution: f64,
+) -> ScenarioLog {
+    let mut rng = StdRng::seed_from_u64(seed ^ (kind as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    let bounce = |mut s: Script| {
+        s.cfg.record_hz = record_hz;
+        // Room for the 2 s after a contact near the end of the horizon.
+        s.cfg.duration += 2.0;
+        s.cfg.bounce = Some(super::world::Bounce {
+            restitution,
+            after_s: 2.0,
+        });
+        s
+    };
+    let mut rec = Recorder::for_config(&SimConfig {
+        record_hz,
+        ..scenario_config()
+    });
+    for _ in 0..MAX_DRAWS {
+        let script = draw(kind, &mut rng);
+        let r = rollout(
+            &script.cfg,
+            &script.scene,
+            &script.adversary,
+            &script.independent,
+            None,
+        );
+        if accept(kind, &script, &r) {
+            return finish(kind, &bounce(script), &mut rec);
+        }
+    }
+    finish(kind, &bounce(nominal(kind)), &mut rec)
+}
+
 fn finish(kind: ScenarioKind, s: &Script, rec: &mut Recorder) -> ScenarioLog {
     let r = rollout(&s.cfg, &s.scene, &s.adversary, &s.independent, Some(rec));
     let frame = super::record::to_frame(rec).expect("simulator samples form a valid frame");

@@ -69,6 +69,20 @@ pub struct SimConfig {
     /// The ego's scripted lane change and inattention; scripted families only.
     #[serde(skip)]
     pub ego_script: EgoScript,
+    /// Rigid bodies that bounce: at the first contact of two of the three actors their speeds
+    /// exchange momentum and the rollout goes on; `None`: it stops at the contact (scripted
+    /// families only, not read from the TOML).
+    #[serde(skip)]
+    pub bounce: Option<Bounce>,
+}
+
+/// An impact between equal masses along the direction of travel: the closing speed `c` of the
+/// two becomes a separating speed `restitution · c` (each speed changes by (1 + e)·c/2), then
+/// the rollout runs `after_s` longer; no later contact stops it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounce {
+    pub restitution: f64,
+    pub after_s: f64,
 }
 
 impl Default for SimConfig {
@@ -85,6 +99,7 @@ impl Default for SimConfig {
             evade_gap: 0.6,
             actors: [ActorTune::default(); 3],
             ego_script: EgoScript::default(),
+            bounce: None,
         }
     }
 }
@@ -347,6 +362,25 @@ pub fn rollout(
     rollout_in_traffic(cfg, scene, adversary, independent, &[], rec)
 }
 
+/// The impact of actors `i` and `j` ([`Bounce`]): the one behind (along the road, x) and the one
+/// ahead exchange momentum along their headings.
+fn bounce(st: &mut [VehicleState; 3], i: usize, j: usize, restitution: f64) {
+    let (rear, front) = if st[i].x <= st[j].x { (i, j) } else { (j, i) };
+    let closing = st[rear].v - st[front].v;
+    if closing <= 0.0 {
+        return;
+    }
+    let dv = 0.5 * (1.0 + restitution) * closing;
+    for (k, sign) in [(rear, -1.0), (front, 1.0)] {
+        let s = &mut st[k];
+        s.v = (s.v + sign * dv).max(0.0);
+        s.a = 0.0;
+        let (sn, cs) = s.yaw.sin_cos();
+        s.vx = s.v * cs;
+        s.vy = s.v * sn;
+    }
+}
+
 /// Whether a vehicle at `me` (params `mp`) has room to move into the lane centred at `lane_y`:
 /// no other vehicle in that lane overlaps it along the road, none ahead is closer than a second
 /// of its speed (at least 6 m) plus 2 s of the speed it closes on that one at, and none behind
@@ -422,13 +456,16 @@ pub fn rollout_in_traffic(
         t_end: 0.0,
         steps: 0,
     };
+    let mut bounced_until: Option<f64> = None;
     for step in 0..=n {
         let t = step as f64 * cfg.dt;
         out.t_end = t;
         out.steps = step;
         let contact = first_contact(&st, p).or_else(|| traffic_contact(&st, p, &ts, &tp));
+        // After a bounce the pair's contacts no longer stop the rollout.
+        let contact = contact.filter(|_| bounced_until.is_none());
         if let Some(r) = rec.as_deref_mut() {
-            if step % every == 0 || contact.is_some() {
+            if step % every == 0 || (contact.is_some() && cfg.bounce.is_none()) {
                 let core = st.iter().copied().zip(ps.iter().copied());
                 r.push(t, core.chain(ts.iter().copied().zip(tp.iter().copied())));
             }
@@ -461,9 +498,15 @@ pub fn rollout_in_traffic(
         }
         if let Some((a, b)) = contact {
             out.collision = Some(Collision { t, a, b });
-            break;
+            match cfg.bounce {
+                Some(bn) if a < 3 && b < 3 => {
+                    bounce(&mut st, a as usize, b as usize, bn.restitution);
+                    bounced_until = Some(t + bn.after_s);
+                }
+                _ => break,
+            }
         }
-        if step == n {
+        if step == n || bounced_until.is_some_and(|end| t >= end) {
             break;
         }
         let k = step / steps_per_decision;
