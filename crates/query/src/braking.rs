@@ -314,7 +314,13 @@ mod tests {
         );
         let (e, o) = (f.track(0).unwrap(), f.track(1).unwrap());
         let tc = mlcp_scan::collision::first_contact(&e, &o, 0.05).unwrap();
-        braking_counterfactual(&BrakingInput {
+        braking_counterfactual(&input(e, o, tc, alert_t))
+    }
+
+    /// Braking at 4 m/s² 0.5 s after an alert at `alert_t` about actor 1, which `e` hits at
+    /// `tc`.
+    fn input<'a>(e: ActorTrack<'a>, o: ActorTrack<'a>, tc: f64, alert_t: f64) -> BrakingInput<'a> {
+        BrakingInput {
             ego: e,
             others: vec![(o, tc)],
             alert_t,
@@ -327,7 +333,7 @@ mod tests {
             decel_mps2: 4.0,
             t0: 0.0,
             axis: (1.0, 0.0),
-        })
+        }
     }
 
     #[test]
@@ -388,20 +394,7 @@ mod tests {
         );
         let (e, o) = (f.track(0).unwrap(), f.track(1).unwrap());
         let tc = mlcp_scan::collision::first_contact(&e, &o, 0.05).expect("still a collision");
-        let input = BrakingInput {
-            ego: e,
-            others: vec![(o, tc)],
-            alert_t: tc - 0.9,
-            alert_other_id: 1,
-            collision_t: tc,
-            collision_other_id: 1,
-            recorded_until_t: tc,
-            recorded_impact_speed_mps: None,
-            delay_s: 0.5,
-            decel_mps2: 4.0,
-            t0: 0.0,
-            axis: (1.0, 0.0),
-        };
+        let input = input(e, o, tc, tc - 0.9);
         let r = braking_counterfactual(&input);
         assert!(
             r.braking_speed_at_collision_mps <= r.recorded_speed_at_collision_mps + 1e-6,

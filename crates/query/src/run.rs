@@ -191,7 +191,7 @@ pub fn query(
         }
         let until = whole
             .impact_of(ego.actor_id, o.actor_id)
-            .filter(|i| e.start_t >= i.t_before - 1e-9 && e.start_t <= i.t_first + 1e-9)
+            .filter(|i| i.spans(e.start_t))
             .map_or(e.start_t, |i| i.t_first);
         Some(super::precrash::pre_crash_record(
             (&ego, &re),
@@ -209,7 +209,7 @@ pub fn query(
                 ego_speed_mps: collision.as_ref().map(|c| c.ego_speed_mps),
                 recorded_until_t: whole
                     .impact_of(ego.actor_id, e.other_id)
-                    .filter(|i| e.start_t >= i.t_before - 1e-9 && e.start_t <= i.t_first + 1e-9)
+                    .filter(|i| i.spans(e.start_t))
                     .map_or(e.start_t, |i| i.t_before),
             }),
             &window_events,
@@ -368,9 +368,9 @@ fn collision_info(
 ) -> Option<CollisionInfo> {
     let o = others.iter().find(|o| o.actor_id == e.other_id)?;
     let tc = e.start_t;
-    let impact = impacts.iter().find(|i| {
-        i.is_pair(ego.actor_id, o.actor_id) && tc >= i.t_before - 1e-9 && tc <= i.t_first + 1e-9
-    });
+    let impact = impacts
+        .iter()
+        .find(|i| i.is_pair(ego.actor_id, o.actor_id) && i.spans(tc));
     let f = mlcp_scan::contact::impact_figures(ego, o, tc, impact);
     if !f.ego_speed_mps.is_finite() {
         return None;

@@ -3,7 +3,7 @@
 //! interpolated states and refined by bisection.
 
 use super::cursor::Cursor;
-use mlcp_features::condition::impact::Impact;
+use mlcp_features::condition::impact::{max_segment_speed, Impact};
 use mlcp_frame::geom::Obb;
 use mlcp_frame::ActorTrack;
 
@@ -19,20 +19,6 @@ fn overlap_at(a: &ActorTrack, b: &ActorTrack, t: f64) -> bool {
         (Some(x), Some(y)) => x.overlaps(&y),
         _ => false,
     }
-}
-
-/// The largest speed (m/s) of the linearly interpolated motion over the sample segments that
-/// reach into `[lo, hi]`.
-fn max_segment_speed(tr: &ActorTrack, lo: f64, hi: f64) -> f64 {
-    let first = tr.t.partition_point(|&t| t < lo).max(1);
-    let last = tr.t.partition_point(|&t| t <= hi).min(tr.len() - 1);
-    (first..=last)
-        .map(|i| {
-            let dt = tr.t[i] - tr.t[i - 1];
-            let (dx, dy) = (tr.x[i] - tr.x[i - 1], tr.y[i] - tr.y[i - 1]);
-            (dx * dx + dy * dy).sqrt() / dt
-        })
-        .fold(0.0, f64::max)
 }
 
 /// The first time (s) at which the boxes of `a` and `b` touch, or `None`. States are linearly

@@ -95,8 +95,13 @@ const MAX_DRAWS: usize = 200;
 
 /// Simulates a seeded variation of `kind` and returns its frame and truth.
 pub fn simulate_scenario(kind: ScenarioKind, seed: u64) -> ScenarioLog {
-    let mut rng = StdRng::seed_from_u64(seed ^ (kind as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let mut rec = Recorder::for_config(&scenario_config());
+    finish(kind, &accepted_script(kind, seed), &mut rec)
+}
+
+/// The first seeded draw of `kind` whose rollout is what the kind promises.
+fn accepted_script(kind: ScenarioKind, seed: u64) -> Script {
+    let mut rng = StdRng::seed_from_u64(seed ^ (kind as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
     for _ in 0..MAX_DRAWS {
         let script = draw(kind, &mut rng);
         let r = rollout(
@@ -107,11 +112,11 @@ pub fn simulate_scenario(kind: ScenarioKind, seed: u64) -> ScenarioLog {
             None,
         );
         if accept(kind, &script, &r) {
-            return finish(kind, &script, &mut rec);
+            return script;
         }
     }
     // Unreachable in practice (tests sweep many seeds); fall back to the nominal script.
-    finish(kind, &nominal(kind), &mut rec)
+    nominal(kind)
 }
 
 /// [`simulate_scenario`] with rigid bodies that bounce ([`super::world::Bounce`]): the same draw,
@@ -125,35 +130,19 @@ pub fn simulate_bounce(
     record_hz: f64,
     restitution: f64,
 ) -> ScenarioLog {
-    let mut rng = StdRng::seed_from_u64(seed ^ (kind as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    let bounce = |mut s: Script| {
-        s.cfg.record_hz = record_hz;
-        // Room for the 2 s after a contact near the end of the horizon.
-        s.cfg.duration += 2.0;
-        s.cfg.bounce = Some(super::world::Bounce {
-            restitution,
-            after_s: 2.0,
-        });
-        s
-    };
+    let mut s = accepted_script(kind, seed);
+    s.cfg.record_hz = record_hz;
+    // Room for the 2 s after a contact near the end of the horizon.
+    s.cfg.duration += 2.0;
+    s.cfg.bounce = Some(super::world::Bounce {
+        restitution,
+        after_s: 2.0,
+    });
     let mut rec = Recorder::for_config(&SimConfig {
         record_hz,
         ..scenario_config()
     });
-    for _ in 0..MAX_DRAWS {
-        let script = draw(kind, &mut rng);
-        let r = rollout(
-            &script.cfg,
-            &script.scene,
-            &script.adversary,
-            &script.independent,
-            None,
-        );
-        if accept(kind, &script, &r) {
-            return finish(kind, &bounce(script), &mut rec);
-        }
-    }
-    finish(kind, &bounce(nominal(kind)), &mut rec)
+    finish(kind, &s, &mut rec)
 }
 
 fn finish(kind: ScenarioKind, s: &Script, rec: &mut Recorder) -> ScenarioLog {

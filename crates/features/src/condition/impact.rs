@@ -58,6 +58,12 @@ impl Impact {
         (self.a, self.b) == (x.min(y), x.max(y))
     }
 
+    /// Whether a touch at `t` belongs to this impact: it falls between the last sample with the
+    /// boxes apart and the first with them overlapping.
+    pub fn spans(&self, t: f64) -> bool {
+        t >= self.t_before - 1e-9 && t <= self.t_first + 1e-9
+    }
+
     /// The index at which a track of one of the two actors splits: its first sample at or
     /// after `t_first`, when it has samples on both sides.
     pub fn split_index(&self, t: &[f64]) -> Option<usize> {
@@ -66,19 +72,31 @@ impl Impact {
     }
 }
 
-/// The largest speed (m/s) of the linearly interpolated motion, over all sample segments.
-fn max_segment_speed(tr: &ActorTrack) -> f64 {
-    (1..tr.len())
+/// The largest speed (m/s) of the linearly interpolated motion over the sample segments of `tr`
+/// that reach into `[lo, hi]` (all of them for an unbounded range): a bound on how fast a box
+/// can close on another there, for skipping ahead in contact searches.
+pub fn max_segment_speed(tr: &ActorTrack, lo: f64, hi: f64) -> f64 {
+    if tr.is_empty() {
+        return 0.0;
+    }
+    let first = tr.t.partition_point(|&t| t < lo).max(1);
+    let last = tr.t.partition_point(|&t| t <= hi).min(tr.len() - 1);
+    (first..=last)
         .map(|i| {
             let dt = tr.t[i] - tr.t[i - 1];
             let (dx, dy) = (tr.x[i] - tr.x[i - 1], tr.y[i] - tr.y[i - 1]);
             if dt > 0.0 {
-                dx.hypot(dy) / dt
+                (dx * dx + dy * dy).sqrt() / dt
             } else {
                 0.0
             }
         })
         .fold(0.0, f64::max)
+}
+
+/// [`max_segment_speed`] over the whole track.
+fn whole_speed(tr: &ActorTrack) -> f64 {
+    max_segment_speed(tr, f64::NEG_INFINITY, f64::INFINITY)
 }
 
 /// The first impact of `a` and `b` ([`Impact`]): their boxes are checked at every sample time
@@ -87,7 +105,7 @@ fn max_segment_speed(tr: &ActorTrack) -> f64 {
 /// close at their top speeds until the next check. Boxes that overlap at the first common
 /// sample give `None`: no approach was recorded.
 pub fn first_impact(a: &ActorTrack, b: &ActorTrack) -> Option<Impact> {
-    first_impact_at_speeds(a, b, max_segment_speed(a) + max_segment_speed(b))
+    first_impact_at_speeds(a, b, whole_speed(a) + whole_speed(b))
 }
 
 /// [`first_impact`] with the two tracks' top speeds summed (`closing`, m/s) given.
@@ -154,7 +172,7 @@ fn first_impact_at_speeds(a: &ActorTrack, b: &ActorTrack, closing: f64) -> Optio
 /// Every pair's first touch among `tracks` (recorded tracks) with a pulse of at least
 /// `min_pulse_mps`, sorted by time then ids.
 pub fn impacts(tracks: &[ActorTrack], min_pulse_mps: f64) -> Vec<Impact> {
-    let top: Vec<f64> = tracks.par_iter().map(max_segment_speed).collect();
+    let top: Vec<f64> = tracks.par_iter().map(whole_speed).collect();
     let top = &top;
     let mut out: Vec<Impact> = (0..tracks.len())
         .into_par_iter()
