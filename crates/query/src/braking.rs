@@ -84,31 +84,39 @@ const MAX_HORIZON_S: f64 = 15.0;
 /// Time the counterfactual keeps running after the ego stops (s).
 const AFTER_STOP_S: f64 = 1.0;
 
-/// The recorded ego's deceleration along its heading at `t` (m/s², positive = braking; 0
-/// outside its track or from `until` on, the recorded contact: what follows is the crash).
-fn recorded_decel(ego: &ActorTrack, t: f64, until: f64) -> f64 {
-    if t >= until {
+/// The recorded ego's deceleration along its heading at `t` (m/s², positive = braking). Up to
+/// `until` (the last sample before a recorded impact) it is the recorded motion's; from there
+/// to `contact` the driver's braking just before `until` is held (the pre-impact motion: the
+/// samples after `until` already hold the crash); 0 outside the track and from `contact` on.
+fn recorded_decel(ego: &ActorTrack, t: f64, until: f64, contact: f64) -> f64 {
+    if t >= contact.max(until) {
         return 0.0;
     }
+    let t = if t >= until { until - 1e-6 } else { t };
     ego.at(t).map_or(0.0, |s| (-vehicle_state(&s).a).max(0.0))
 }
 
 /// The ego's braking track: recorded up to `t_b`, then braking at `decel`, or harder where the
-/// recorded ego braked harder before `until` (the recorded contact), until `t1`.
+/// recorded ego braked harder before `until` (the last sample before the recorded impact) or,
+/// holding its braking then, before `contact` (the recorded contact), until `t1`.
+///
+/// Also the braking ego's speed at `contact` (m/s): its state integrated to that moment, held
+/// at most `v_contact` (the recorded speed there, as at every grid step before it); the
+/// recorded speed itself when braking starts at or after the contact.
 pub fn braking_ego(
     ego: &ActorTrack,
-    t0: f64,
-    t_b: f64,
+    (t0, t_b): (f64, f64),
     decel: f64,
-    until: f64,
+    (until, contact, v_contact): (f64, f64, f64),
     t1: f64,
-) -> OwnedTrack {
+) -> (OwnedTrack, Option<f64>) {
     let mut out = OwnedTrack::new(ego.actor_id, ego.role);
     // Recorded up to t_b (no extrapolation: the grid ends there too).
     resample(ego, (t0, t_b), t_b, (1.0, 0.0), &mut out);
     let Some(start) = ego.at(t_b).or_else(|| out.last()) else {
-        return out;
+        return (out, None);
     };
+    let mut at_contact = (contact <= t_b).then_some(v_contact);
     let p = params_for(&start);
     let mut st = vehicle_state(&start);
     let mut t = out.t.last().copied().unwrap_or(t_b);
@@ -116,9 +124,14 @@ pub fn braking_ego(
     let mut from = t_b;
     while t + GRID_STEP_S <= t1 + 1e-9 {
         let next = t + GRID_STEP_S;
-        let driver = recorded_decel(ego, 0.5 * (from + next), until);
+        let driver = recorded_decel(ego, 0.5 * (from + next), until, contact);
         if -st.a < driver {
             st.a = -driver;
+        }
+        if at_contact.is_none() && contact > from && contact <= next {
+            let mut c = st;
+            c.step(&p, -decel.max(driver), 0.0, contact - from);
+            at_contact = Some(c.v.min(v_contact));
         }
         st.step(&p, -decel.max(driver), 0.0, next - from);
         // Never faster than the recorded ego before its contact: the smoothed acceleration
@@ -138,7 +151,7 @@ pub fn braking_ego(
         from = next;
         t = next;
     }
-    out
+    (out, at_contact)
 }
 
 fn speed(s: &Sample) -> f64 {
@@ -151,12 +164,17 @@ pub fn braking_counterfactual(inp: &BrakingInput) -> BrakingCounterfactual {
     let v_b = inp.ego.at(t_b).map(|s| speed(&s)).unwrap_or(0.0);
     let t1 = t_b + (v_b / inp.decel_mps2 + AFTER_STOP_S).min(MAX_HORIZON_S);
     let t1 = t1.max(inp.collision_t + GRID_STEP_S);
-    let ego = braking_ego(
+    let recorded_speed = inp.recorded_impact_speed_mps.unwrap_or_else(|| {
+        inp.ego
+            .at(inp.collision_t)
+            .map(|s| speed(&s))
+            .unwrap_or(0.0)
+    });
+    let (ego, speed_at_contact) = braking_ego(
         &inp.ego,
-        inp.t0,
-        t_b,
+        (inp.t0, t_b),
         inp.decel_mps2,
-        inp.recorded_until_t,
+        (inp.recorded_until_t, inp.collision_t, recorded_speed),
         t1,
     );
     let mut others: Vec<OwnedTrack> = Vec::with_capacity(inp.others.len());
@@ -200,13 +218,10 @@ pub fn braking_counterfactual(inp: &BrakingInput) -> BrakingCounterfactual {
         recorded_decel_at_brake_mps2: inp.ego.at(t_b).map(|s| -vehicle_state(&s).a).unwrap_or(0.0),
         recorded_collision_t: inp.collision_t,
         recorded_other_id: inp.collision_other_id,
-        recorded_speed_at_collision_mps: inp.recorded_impact_speed_mps.unwrap_or_else(|| {
-            inp.ego
-                .at(inp.collision_t)
-                .map(|s| speed(&s))
-                .unwrap_or(0.0)
-        }),
-        braking_speed_at_collision_mps: ev.at(inp.collision_t).map(|s| speed(&s)).unwrap_or(0.0),
+        recorded_speed_at_collision_mps: recorded_speed,
+        braking_speed_at_collision_mps: speed_at_contact
+            .or_else(|| ev.at(inp.collision_t).map(|s| speed(&s)))
+            .unwrap_or(0.0),
         collision_t: first.map(|f| f.0),
         collision_with: first.map(|f| f.1.actor_id),
         impact_speed_mps: impact,
@@ -363,6 +378,52 @@ mod tests {
         let v = r.impact_speed_mps.unwrap();
         assert!(v > 5.5 && v < 8.5, "{r:?}");
         assert_eq!(r.collision_with, Some(1));
+    }
+
+    /// Recorded at 10 Hz, the ego brakes at 8 m/s² up to the contact, which falls between two
+    /// samples: from the last sample before it the driver's braking is held to the contact, so
+    /// no cell of the grid (4–8 m/s², braking from later) is faster there than the recording.
+    #[test]
+    fn the_driver_s_braking_is_held_between_the_last_sample_and_the_contact() {
+        let probe = frame(
+            &[
+                Script::new(0, 0.0, 0.0, 25.0),
+                Script::new(1, 40.0, 0.0, 10.0),
+            ],
+            0.1,
+            12.0,
+        );
+        let free = mlcp_scan::collision::first_contact(
+            &probe.track(0).unwrap(),
+            &probe.track(1).unwrap(),
+            0.01,
+        )
+        .unwrap();
+        let f = frame(
+            &[
+                Script::new(0, 0.0, 0.0, 25.0).brake(free - 0.6, 8.0),
+                Script::new(1, 40.6, 0.0, 10.0),
+            ],
+            0.1,
+            12.0,
+        );
+        let (e, o) = (f.track(0).unwrap(), f.track(1).unwrap());
+        let tc = mlcp_scan::collision::first_contact(&e, &o, 0.01).expect("still a collision");
+        let until = e.t[e.t.partition_point(|&t| t < tc) - 1];
+        assert!(
+            tc - until > 0.03,
+            "the contact falls between samples: {until} {tc}"
+        );
+        let v_tc = e.at(tc).map(|s| speed(&s)).unwrap();
+        let mut input = input(e, o, tc, tc - 1.0);
+        input.recorded_until_t = until;
+        input.recorded_impact_speed_mps = Some(v_tc);
+        for c in braking_grid(&input, Some(10.0)) {
+            assert!(
+                c.braking_speed_at_collision_mps <= v_tc + 1e-6,
+                "{c:?} vs {v_tc}"
+            );
+        }
     }
 
     /// The recorded ego brakes at 6 m/s² from 1 s before contact (and still hits); braking at

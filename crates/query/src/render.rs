@@ -94,7 +94,10 @@ fn headline(r: &QueryReport, out: &mut String) {
                 "  delta-v across the impact: ego {}, actor {}{}",
                 dv(c.ego_delta_v_mps),
                 dv(c.other_delta_v_mps),
-                if c.recorded_impact {
+                if c.between_samples {
+                    " (the impact falls between two samples: no sample shows the boxes \
+                     overlapping; touch and velocity change measured across the interval)"
+                } else if c.recorded_impact {
                     ""
                 } else {
                     " (no recorded impact: the boxes touch only when smoothed or interpolated)"

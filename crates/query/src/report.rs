@@ -167,6 +167,8 @@ pub struct CollisionInfo {
     pub other_delta_v_mps: Option<f64>,
     /// Whether the figures come from a recorded impact (the tracks split there).
     pub recorded_impact: bool,
+    /// Whether that impact lies between two samples (no sample shows the boxes overlapping).
+    pub between_samples: bool,
 }
 
 /// When the alert fired.

@@ -387,6 +387,7 @@ fn collision_info(
         ego_delta_v_mps: f.ego_delta_v_mps,
         other_delta_v_mps: f.other_delta_v_mps,
         recorded_impact: f.recorded_impact,
+        between_samples: f.between_samples,
     })
 }
 

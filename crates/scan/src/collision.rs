@@ -107,7 +107,11 @@ pub fn contacts(
             .filter(|i| i.t_first >= from)
             .map(|i| (i, pre_impact_contact(a, b, i).unwrap_or(i.t_first)));
         let (tc, at_impact) = match (conditioned, at_impact) {
-            (Some(t), Some((i, ti))) if t >= i.t_before - 1e-9 => (ti.min(t), Some(i)),
+            // The smoothed boxes may touch a little before the last sample seen apart: within
+            // one sample interval of it, the touch is still this impact's.
+            (Some(t), Some((i, ti))) if t >= 2.0 * i.t_before - i.t_first - 1e-9 => {
+                (ti.min(t), Some(i))
+            }
             (None, Some((i, ti))) => (ti, Some(i)),
             (Some(t), _) => (t, None),
             (None, _) => {
@@ -122,6 +126,14 @@ pub fn contacts(
             }
         };
         let mut figs = super::contact::assess(a, b, tc, raw, cfg);
+        // An impact between two samples is measured from the recorded motion (a touch on the
+        // pre-impact motion and an exchange of momentum), not from overlapping recorded boxes:
+        // that the recording shows none is what it is, not a sign of smoothing.
+        if at_impact.is_some_and(|i| i.between_samples)
+            && figs.artefact == Some(super::contact::Artefact::SmoothingOnly)
+        {
+            figs.artefact = None;
+        }
         // The recorded impact is this touch's when it falls inside its overlap.
         if at_impact.is_some()
             || recorded.is_some_and(|i| i.t_first <= tc + figs.overlap_s + step_s)

@@ -186,6 +186,10 @@ pub struct ImpactFigures {
     pub other_delta_v_mps: Option<f64>,
     /// Whether "before" and "after" come from a recorded impact.
     pub recorded_impact: bool,
+    /// Whether that impact lies between two samples: no sample shows the boxes overlapping,
+    /// the touch and the exchange of momentum are measured across the interval
+    /// ([`mlcp_features::condition::impact::Impact::between_samples`]).
+    pub between_samples: bool,
 }
 
 /// How long after a touch its delta-v is measured (s).
@@ -230,6 +234,7 @@ pub fn impact_figures(
             ego_delta_v_mps: None,
             other_delta_v_mps: None,
             recorded_impact: false,
+            between_samples: false,
         };
     };
     // Centres at the touch, each moved on from its "before" state at its velocity.
@@ -254,6 +259,7 @@ pub fn impact_figures(
         ego_delta_v_mps: delta(sa),
         other_delta_v_mps: delta(sb),
         recorded_impact: recorded,
+        between_samples: recorded && impact.is_some_and(|i| i.between_samples),
     }
 }
 

@@ -1,5 +1,5 @@
 //! Impacts that bounce: rigid bodies that hit and separate, recorded at 10 Hz, overlap for one
-//! sample only. The scan must still find the collision, time it on the pre-impact motion, and
+//! sample only, or for none (the overlap falls between two samples). The scan must still find the collision, time it on the pre-impact motion, and
 //! report the speeds just before the impact and the change in velocity across it.
 
 use mlcp_fault::FaultConfig;
@@ -98,6 +98,7 @@ fn impact_of(evidence: &str) -> ImpactFigures {
         ego_delta_v_mps: i["ego_delta_v_mps"].as_f64(),
         other_delta_v_mps: i["other_delta_v_mps"].as_f64(),
         recorded_impact: i["recorded_impact"].as_bool().unwrap_or(false),
+        between_samples: i["between_samples"].as_bool().unwrap_or(false),
     }
 }
 
@@ -147,15 +148,15 @@ fn a_bounce_under_tracker_noise_is_still_found() {
 
 /// The bundled simulator's collisions with rigid bodies that bounce
 /// (`mlcp_sim::scenario::simulate_bounce`: equal masses, restitution 0.3), recorded at 10 Hz.
-/// Wherever a recorded sample shows the boxes overlapping, the collision is found in the
-/// simulator's contact step (its first 0.05 s step with overlapping boxes: the exact contact is
-/// in the step before it; 10 ms of slack) and the
-/// ego's speed just before is its last recorded sample's (within 0.5 m/s). Where no 10 Hz sample
-/// falls inside the brief overlap the recording shows no contact at all; those are counted.
+/// Every one is found in the simulator's contact step (its first 0.05 s step with overlapping
+/// boxes: the exact contact is in the step before it; 10 ms of slack for timing it on the
+/// extrapolated pre-impact motion) and the ego's speed just before is its last recorded
+/// sample's (within 0.5 m/s): those where a recorded sample shows the boxes overlapping, and
+/// those where the brief overlap falls between two samples (an impact between samples).
 #[test]
 fn the_bundled_simulator_s_bouncing_crashes_are_found_at_the_contact() {
     use mlcp_sim::scenario::{simulate_bounce, ScenarioKind};
-    let (mut found, mut unseen) = (0, 0);
+    let (mut seen, mut between) = (0, 0);
     for kind in [ScenarioKind::EgoRearEnd, ScenarioKind::CutInCollision] {
         for seed in 0..10 {
             let log = simulate_bounce(kind, seed, 10.0, 0.3);
@@ -166,29 +167,48 @@ fn the_bundled_simulator_s_bouncing_crashes_are_found_at_the_contact() {
                 "{kind:?} {seed}: the rollout goes on after the impact"
             );
             let (ego, other) = (log.frame.track(0).unwrap(), log.frame.track(1).unwrap());
-            let recorded = (0..ego.len()).any(|k| {
-                other
-                    .at(ego.t[k])
-                    .is_some_and(|o| ego.sample(k).obb().overlaps(&o.obb()))
-            });
-            if !recorded {
-                unseen += 1;
-                continue;
-            }
+            // A recorded sample in the contact step or the next shows the boxes overlapping
+            // (later touches, after the bounce, do not count).
+            let recorded = (0..ego.len())
+                .filter(|&k| ego.t[k] >= tc - 0.05 - 1e-9 && ego.t[k] <= tc + 0.1)
+                .any(|k| {
+                    other
+                        .at(ego.t[k])
+                        .is_some_and(|o| ego.sample(k).obb().overlaps(&o.obb()))
+                });
             let what = format!("{kind:?} seed {seed}");
             let (t, i) = collision_in(&log.frame, &what);
-            // The exact contact lies within the simulator's step before `tc`; 10 ms of slack
-            // for timing it on the extrapolated pre-impact motion.
             assert!(t <= tc + 1e-6 && t >= tc - 0.06, "{what}: {t} vs step {tc}");
+            assert!(i.recorded_impact, "{what}: {i:?}");
+            assert_eq!(i.between_samples, !recorded, "{what}: {i:?}");
             let k = ego.t.partition_point(|&s| s < t) - 1;
             let v_last = ego.vx[k].hypot(ego.vy[k]);
             assert!(
                 (i.ego_speed_mps - v_last).abs() < 0.5,
                 "{what}: {i:?} vs {v_last}"
             );
-            found += 1;
+            if recorded {
+                seen += 1;
+            } else {
+                between += 1;
+            }
         }
     }
-    eprintln!("{found} found, {unseen} with no recorded overlap");
-    assert!(found >= 10, "{found} found, {unseen} unseen");
+    eprintln!("{seen} with a recorded overlap, {between} between samples: all found");
+    assert!(seen >= 10 && between >= 1, "{seen} seen, {between} between");
+}
+
+/// A rigid-body bounce whose overlap (about 40 ms) falls wholly between two 10 Hz samples is
+/// still a collision timed within 0.05 s of the exact contact, with the speeds just before it.
+#[test]
+fn a_bounce_between_two_samples_is_a_collision_at_the_contact() {
+    for (v_ego, v_lead, after) in [(28.0, 18.0, 0.06), (20.0, 8.0, 0.08), (15.0, 7.0, 0.05)] {
+        let (f, tc) = bounce(v_ego, v_lead, 40.0, after);
+        let what = format!("{v_ego} {v_lead} {after}");
+        let (t, i) = collision_in(&f, &what);
+        assert!((t - tc).abs() <= 0.05, "{what}: contact {t} vs {tc}");
+        assert!(i.recorded_impact && i.between_samples, "{what}: {i:?}");
+        assert!((i.ego_speed_mps - v_ego).abs() < 0.5, "{what}: {i:?}");
+        assert!((i.other_speed_mps - v_lead).abs() < 0.5, "{what}: {i:?}");
+    }
 }
