@@ -3,6 +3,7 @@
 //! self-contained HTML page, Markdown and `report.json` in `reports/<name>/`.
 
 use super::{Ctx, Outcome};
+use anyhow::Context;
 use mlcp_report::escape::num;
 use mlcp_report::group::{GroupBy, Meta};
 use mlcp_report::load::load_scans;
@@ -11,7 +12,8 @@ use mlcp_report::{build, ReportError, ReportOptions, Units};
 use mlcp_storage::input::TempDir;
 use mlcp_storage::out::OutDir;
 use mlcp_storage::scan_dir::{localize, LocalScan};
-use std::path::PathBuf;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `mlcp-audit report`.
 ///
@@ -145,6 +147,11 @@ pub fn run(ctx: &Ctx, args: &ReportArgs) -> anyhow::Result<Outcome> {
             (t.path().to_path_buf(), Some(t))
         }
     };
+    if formats.html || formats.md || formats.json {
+        for note in pre_crash_records(&mut report, &out)? {
+            ctx.note(format!("note: {note}"));
+        }
+    }
     let written = write_report(&mut report, &set, &dirs, &out, formats, &args.title)?;
     if tmp.is_some() {
         out_dir.upload_dir(&out)?;
@@ -177,4 +184,82 @@ pub fn run(ctx: &Ctx, args: &ReportArgs) -> anyhow::Result<Outcome> {
         out_dir.display()
     ));
     Ok(Outcome::CLEAN)
+}
+
+/// The worst collisions' pre-crash records: the scan's outputs hold no samples, so each
+/// collision's log is read again and queried at the collision (`query`'s own code path, as
+/// `mlcp-audit query LOG --event N` does), the record's plot written to `out/plots/`
+/// (`event_NN_precrash.png|svg`). A log that can no longer be read, or whose collision is not
+/// found again, gives a note naming it; the rest go on.
+fn pre_crash_records(report: &mut mlcp_report::Report, out: &Path) -> anyhow::Result<Vec<String>> {
+    let todo: Vec<usize> = (0..report.worst_events.len())
+        .filter(|&k| report.worst_events[k].kind == "collision")
+        .collect();
+    if todo.is_empty() {
+        return Ok(Vec::new());
+    }
+    let plots = out.join("plots");
+    std::fs::create_dir_all(&plots).with_context(|| format!("creating {}", plots.display()))?;
+    let made: Vec<(usize, Result<mlcp_report::severity::EventRecord, String>)> = todo
+        .par_iter()
+        .map(|&k| (k, pre_crash_record(&report.worst_events[k], &plots)))
+        .collect();
+    let mut notes = Vec::new();
+    for (k, r) in made {
+        let e = &mut report.worst_events[k];
+        match r {
+            Ok(rec) => e.pre_crash = Some(rec),
+            Err(m) => notes.push(format!(
+                "no pre-crash record for worst event #{} ({}, event {}): {m}",
+                e.rank, e.log, e.event
+            )),
+        }
+    }
+    Ok(notes)
+}
+
+/// One collision's record ([`pre_crash_records`]).
+fn pre_crash_record(
+    e: &mlcp_report::severity::WorstEvent,
+    plots: &Path,
+) -> Result<mlcp_report::severity::EventRecord, String> {
+    use mlcp_query::{query, QuerySettings, Selection};
+    let opts = mlcp_ingest::ReadOptions {
+        ego_id: Some(e.ego_id),
+        ..mlcp_ingest::ReadOptions::default()
+    };
+    let log = mlcp_storage::input::read_location(&e.log, &opts).map_err(|err| err.to_string())?;
+    let mut s = QuerySettings::new(Selection::At(e.start_t), mlcp_fault::FaultConfig::default());
+    s.ego = Some(e.ego_id);
+    s.actor = Some(e.other_id);
+    s.counterfactuals = false;
+    // The record needs the collision, not the alerts: any scorer finds the same contacts.
+    let q = query(&log.frame, &e.log, &mlcp_scan::TtcRule::default(), &s)
+        .map_err(|err| err.to_string())?;
+    let rec = q
+        .pre_crash
+        .filter(|r| (r.impact_t - e.start_t).abs() <= 0.05)
+        .ok_or_else(|| {
+            format!(
+                "the log no longer shows this collision at {:.2} s (changed since the scan?)",
+                e.start_t
+            )
+        })?;
+    let title = format!(
+        "{}: ego {} and actor {}, the {:.0} s before the impact at {:.2} s",
+        e.log, e.ego_id, e.other_id, rec.record_s, rec.impact_t
+    );
+    let stem = format!("event_{:02}_precrash", e.rank);
+    for ext in ["png", "svg"] {
+        mlcp_query::plot::write_pre_crash_plot(&rec, &title, &plots.join(format!("{stem}.{ext}")))
+            .map_err(|err| err.to_string())?;
+    }
+    let (columns, rows) = mlcp_query::precrash::pre_crash_table(&rec, e.ego_id);
+    Ok(mlcp_report::severity::EventRecord {
+        title,
+        columns,
+        rows,
+        plot: Some(format!("plots/{stem}.png")),
+        data: serde_json::to_value(&rec).map_err(|err| err.to_string())?,
+    })
 }

@@ -294,3 +294,75 @@ fn empty_failed_zero_exposure_and_mixed_models_are_marked() {
     let html = std::fs::read_to_string(w.path("mix/report.html")).unwrap();
     assert!(html.contains("MIXED MODEL VERSIONS"));
 }
+
+/// Every worst collision gets its pre-crash record, read back from its log: a table every
+/// 0.5 s in report.html and report.md, a plot (PNG and SVG), every sample in report.json. A
+/// log gone since the scan is a note naming it and the report is still written.
+#[test]
+fn worst_collisions_carry_their_pre_crash_record() {
+    let w = Workdir::new();
+    let scan = sample_scan(&w);
+    report_ok(&w, &[scan.to_str().unwrap(), "--out", "rep"]);
+    let r = json(&w.path("rep/report.json"));
+    let worst = r["worst_events"].as_array().unwrap();
+    let collisions: Vec<_> = worst.iter().filter(|e| e["kind"] == "collision").collect();
+    assert!(!collisions.is_empty());
+    let html = std::fs::read_to_string(w.path("rep/report.html")).unwrap();
+    let md = std::fs::read_to_string(w.path("rep/report.md")).unwrap();
+    for e in &collisions {
+        let rank = e["rank"].as_u64().unwrap();
+        let p = &e["pre_crash"];
+        let data = &p["data"];
+        assert!(
+            (f(data, "/impact_t") - f(e, "/start_t")).abs() <= 0.05,
+            "{p}"
+        );
+        let vehicles = data["vehicles"].as_array().unwrap();
+        assert_eq!(vehicles.len(), 2);
+        assert_eq!(vehicles[0]["actor_id"], e["ego_id"]);
+        assert_eq!(vehicles[1]["actor_id"], e["other_id"]);
+        for v in vehicles {
+            let rows = v["rows"].as_array().unwrap();
+            // 5 s at the sample logs' 10 Hz or more, ending just before the impact.
+            assert!(rows.len() >= 45, "{} rows", rows.len());
+            let last = f(rows.last().unwrap(), "/t_to_impact_s");
+            assert!((-0.2..0.0).contains(&last), "{last}");
+            assert!(f(&rows[0], "/t_to_impact_s") >= -5.0 - 1e-9);
+        }
+        // The table every 0.5 s: at most 11 rows a vehicle.
+        let table = p["rows"].as_array().unwrap();
+        assert!(table.len() >= 10 && table.len() <= 24, "{}", table.len());
+        assert!(
+            html.contains(&format!("id=\"precrash-table-{rank}\"")),
+            "#{rank}"
+        );
+        assert!(
+            md.contains(&format!("### Pre-crash record of #{rank}:")),
+            "#{rank}"
+        );
+        for ext in ["png", "svg"] {
+            let plot = w.path(&format!("rep/plots/event_{rank:02}_precrash.{ext}"));
+            assert!(
+                std::fs::metadata(&plot).is_ok_and(|m| m.len() > 1000),
+                "{plot:?}"
+            );
+        }
+    }
+    // The logs moved away after the scan: the report is written without the records, and
+    // says why for each.
+    std::fs::rename(w.path("logs"), w.path("logs-moved")).unwrap();
+    let o = w.run(&["report", scan.to_str().unwrap(), "--out", "rep2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    let first = collisions[0]["log"].as_str().unwrap();
+    assert!(
+        err.contains("no pre-crash record for worst event") && err.contains(first),
+        "{err}"
+    );
+    let r2 = json(&w.path("rep2/report.json"));
+    assert!(r2["worst_events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|e| e.get("pre_crash").is_none()));
+}

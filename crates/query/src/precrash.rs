@@ -120,6 +120,63 @@ pub fn pre_crash_record(
     }
 }
 
+/// The rows at the first sample of every 0.5 s before the impact, and the last row: what the
+/// text and the report's tables show (`--json` and report.json have every sample).
+pub fn every_half_second(rows: &[PreCrashRow]) -> Vec<&PreCrashRow> {
+    let mut out = Vec::new();
+    let mut next = f64::NEG_INFINITY;
+    let n = rows.len();
+    for (i, row) in rows.iter().enumerate() {
+        if row.t_to_impact_s + 1e-6 < next && i + 1 != n {
+            continue;
+        }
+        next = (row.t_to_impact_s / 0.5).floor() * 0.5 + 0.5;
+        out.push(row);
+    }
+    out
+}
+
+/// The record as a table of text every 0.5 s ([`every_half_second`]), both vehicles (`ego_id`
+/// named "ego"), each cell "conditioned | recorded": the column names and the rows.
+pub fn pre_crash_table(rec: &PreCrashRecord, ego_id: u64) -> (Vec<String>, Vec<Vec<String>>) {
+    let columns = [
+        "vehicle",
+        "t − impact (s)",
+        "speed (m/s)",
+        "accel (m/s²)",
+        "yaw rate (rad/s)",
+        "in lane (m)",
+        "braking",
+    ]
+    .map(String::from)
+    .to_vec();
+    let f = |x: Option<f64>, p: usize| x.map_or("–".to_string(), |v| format!("{v:.p$}"));
+    let mut rows = Vec::new();
+    for v in &rec.vehicles {
+        let who = if v.actor_id == ego_id {
+            format!("ego {}", v.actor_id)
+        } else {
+            format!("actor {}", v.actor_id)
+        };
+        for r in every_half_second(&v.rows) {
+            rows.push(vec![
+                who.clone(),
+                format!("{:.2}", r.t_to_impact_s),
+                format!("{:.1} | {:.1}", r.speed_mps, r.raw_speed_mps),
+                format!("{:.1} | {}", r.accel_mps2, f(r.raw_accel_mps2, 1)),
+                format!(
+                    "{} | {}",
+                    f(r.yaw_rate_radps, 2),
+                    f(r.raw_yaw_rate_radps, 2)
+                ),
+                format!("{:.2} | {:.2}", r.lane_offset_m, r.raw_lane_offset_m),
+                if r.braking { "yes" } else { "" }.to_string(),
+            ]);
+        }
+    }
+    (columns, rows)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -289,13 +289,7 @@ fn pre_crash(r: &QueryReport, out: &mut String) {
             "t−tc s", "speed m/s", "accel m/s²", "yaw rate rad/s", "in lane m", "brake"
         );
         let f1 = |x: Option<f64>, p: usize| x.map_or("–".to_string(), |v| format!("{v:.p$}"));
-        let mut next = f64::NEG_INFINITY;
-        let n = v.rows.len();
-        for (i, row) in v.rows.iter().enumerate() {
-            if row.t_to_impact_s + 1e-6 < next && i + 1 != n {
-                continue;
-            }
-            next = (row.t_to_impact_s / 0.5).floor() * 0.5 + 0.5;
+        for row in super::precrash::every_half_second(&v.rows) {
             let _ = writeln!(
                 out,
                 "    {:>6.2} {:>13} {:>15} {:>15} {:>13} {:>5}",

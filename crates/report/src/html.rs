@@ -23,6 +23,8 @@ pub struct Images {
     pub lead_time: Option<Image>,
     /// By worst-event rank.
     pub events: Vec<(usize, Image)>,
+    /// The pre-crash records' plots, by worst-event rank.
+    pub records: Vec<(usize, Image)>,
 }
 
 /// Evidence longer than this is cut in the page (report.json has all of it).
@@ -276,7 +278,7 @@ fn worst(out: &mut String, r: &Report, images: &Images) {
         .filter_map(|(k, e)| e.impact.as_ref().map(|i| (k, i)))
         .collect();
     if !impacts.is_empty() {
-        out.push_str("<h3>The collisions' impacts</h3>\n<p>Speeds just before the contact (at a recorded impact: each vehicle's last sample before it, smoothed from pre-impact samples only) and the change of velocity across it (delta-v, over 0.25 s). The 5 s before each impact, sample by sample, recorded and conditioned: <code>mlcp-audit query LOG --event N</code>.</p>\n<table id=\"impacts\"><tr><th>rank</th><th>ego speed (m/s)</th><th>other speed (m/s)</th><th>relative speed (m/s)</th><th>ego delta-v (m/s)</th><th>other delta-v (m/s)</th><th class=\"t\">recorded impact</th></tr>\n");
+        out.push_str("<h3>The collisions' impacts</h3>\n<p>Speeds just before the contact (at a recorded impact: each vehicle's last sample before it, smoothed from pre-impact samples only) and the change of velocity across it (delta-v, over 0.25 s). The 5 s before each impact: the pre-crash records below.</p>\n<table id=\"impacts\"><tr><th>rank</th><th>ego speed (m/s)</th><th>other speed (m/s)</th><th>relative speed (m/s)</th><th>ego delta-v (m/s)</th><th>other delta-v (m/s)</th><th class=\"t\">recorded impact</th></tr>\n");
         for (k, im) in impacts {
             let p = format!("/worst_events/{k}/impact");
             let _ = writeln!(
@@ -293,6 +295,7 @@ fn worst(out: &mut String, r: &Report, images: &Images) {
         }
         out.push_str("</table>\n");
     }
+    pre_crash(out, r, images);
     out.push_str("<h3>Evidence of the fault rules</h3>\n<table id=\"evidence\"><tr><th>rank</th><th class=\"t\">evidence</th></tr>\n");
     for e in &r.worst_events {
         let ev: String = e.evidence.chars().take(MAX_EVIDENCE_CHARS).collect();
@@ -306,6 +309,43 @@ fn worst(out: &mut String, r: &Report, images: &Images) {
     out.push_str("</table>\n");
     for (_, im) in &images.events {
         out.push_str(&img(im));
+    }
+}
+
+/// The worst collisions' pre-crash records (made from their logs), a table and a plot each.
+fn pre_crash(out: &mut String, r: &Report, images: &Images) {
+    let with: Vec<_> = r
+        .worst_events
+        .iter()
+        .filter_map(|e| e.pre_crash.as_ref().map(|p| (e.rank, p)))
+        .collect();
+    if with.is_empty() {
+        return;
+    }
+    out.push_str("<h3>Pre-crash records</h3>\n<p>Both vehicles in the 5 s before each impact, modelled on the event data recorder elements of 49 CFR 563, every 0.5 s (every sample in report.json and in <code>mlcp-audit query LOG --event N --json</code>): conditioned | recorded.</p>\n");
+    for (rank, p) in with {
+        let _ = writeln!(
+            out,
+            "<h4 id=\"precrash-{rank}\">#{rank}: {}</h4>\n<table id=\"precrash-table-{rank}\"><tr>{}</tr>",
+            esc(&p.title),
+            p.columns
+                .iter()
+                .map(|c| format!("<th>{}</th>", esc(c)))
+                .collect::<String>()
+        );
+        for row in &p.rows {
+            let _ = writeln!(
+                out,
+                "<tr>{}</tr>",
+                row.iter()
+                    .map(|c| format!("<td>{}</td>", esc(c)))
+                    .collect::<String>()
+            );
+        }
+        out.push_str("</table>\n");
+        if let Some((_, im)) = images.records.iter().find(|(k, _)| *k == rank) {
+            out.push_str(&img(im));
+        }
     }
 }
 

@@ -194,6 +194,35 @@ pub fn render(r: &Report, title: &str, plots: &[(String, String)]) -> String {
             esc(&e.rule)
         );
     }
+    for e in &r.worst_events {
+        let Some(p) = &e.pre_crash else { continue };
+        let _ = writeln!(
+            o,
+            "\n### Pre-crash record of #{}: {}\n",
+            e.rank,
+            esc(&p.title)
+        );
+        let _ = writeln!(
+            o,
+            "| {} |",
+            p.columns
+                .iter()
+                .map(|c| esc(c))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+        let _ = writeln!(o, "|{}", "---|".repeat(p.columns.len()));
+        for row in &p.rows {
+            let _ = writeln!(
+                o,
+                "| {} |",
+                row.iter().map(|c| esc(c)).collect::<Vec<_>>().join(" | ")
+            );
+        }
+        if let Some(plot) = &p.plot {
+            let _ = writeln!(o, "\n[plot]({})", esc(plot));
+        }
+    }
     if !plots.is_empty() {
         o.push_str("\n## Plots\n\n");
         for (caption, file) in plots {

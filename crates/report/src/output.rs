@@ -184,6 +184,24 @@ fn draw_plots(
         images.events.push((rank, im));
     }
     images.events.sort_by_key(|(r, _)| *r);
+    for e in &report.worst_events {
+        let Some(plot) = e.pre_crash.as_ref().and_then(|p| p.plot.as_ref()) else {
+            continue;
+        };
+        let cap = format!(
+            "#{} pre-crash record: {} (event {})",
+            e.rank, e.log, e.event
+        );
+        images.records.push((
+            e.rank,
+            read_png(
+                &out.join(plot),
+                &format!("precrash-plot-{}", e.rank),
+                cap.clone(),
+            )?,
+        ));
+        list.push((cap, plot.clone()));
+    }
     Ok((images, list))
 }
 

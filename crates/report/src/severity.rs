@@ -177,6 +177,24 @@ pub struct WorstEvent {
     pub plot: Option<String>,
     /// A collision's impact, from the scan's `evidence.contact.impact`.
     pub impact: Option<Impact>,
+    /// A collision's pre-crash record, read back from its log by the caller (the report
+    /// itself reads only scan outputs); `None` when not made.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pre_crash: Option<EventRecord>,
+}
+
+/// A table and a plot about one worst event that the caller made from the event's log (the
+/// pre-crash record of a collision): shown on the report's page under the event.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct EventRecord {
+    pub title: String,
+    /// Column names of `rows`.
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+    /// The plot's PNG (an SVG beside it), relative to the report folder, when drawn.
+    pub plot: Option<String>,
+    /// Every value of the record (report.json).
+    pub data: serde_json::Value,
 }
 
 /// Both vehicles' motion at a collision (the scan's `evidence.contact.impact`; m/s).
@@ -272,6 +290,7 @@ pub fn worst_events(set: &ScanSet, groups: &[Option<String>], n: usize) -> Vec<W
                 } else {
                     None
                 },
+                pre_crash: None,
             }
         })
         .collect()

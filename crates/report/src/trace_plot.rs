@@ -394,6 +394,7 @@ mod tests {
             evidence: "{}".into(),
             plot: None,
             impact: None,
+            pre_crash: None,
         };
         let dir = tempfile::tempdir().unwrap();
         let keep = std::env::var_os("MLCP_AUDIT_KEEP_PLOTS").map(std::path::PathBuf::from);
