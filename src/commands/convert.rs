@@ -1,11 +1,14 @@
 //! `mlcp-audit convert`: one log (MCAP, highD, CommonRoad, CSV, Parquet) to a canonical frame file, cut by time
-//! and actors — ROS 2 messages to CSV/Parquet without a ROS install.
+//! and actors — ROS 2 messages to CSV/Parquet without a ROS install. The file adds one column to
+//! the canonical ones, `start_time`: the log's `t = 0` as an instant (as `logs.parquet` writes
+//! it), null where the format records none (`docs/formats.md`).
 
 use super::{Ctx, Outcome};
 use anyhow::{bail, Context};
-use mlcp_frame::io::{write, TableFormat};
+use mlcp_frame::io::{write_csv_df, write_parquet_df, TableFormat};
 use mlcp_ingest::ReadOptions;
 use mlcp_storage::input::read_location;
+use polars::prelude::{Column, DataFrame, NamedFrom, PolarsResult, Series};
 use std::path::PathBuf;
 
 /// Arguments of `mlcp-audit convert`.
@@ -86,8 +89,13 @@ pub fn run(ctx: &Ctx, args: &ConvertArgs) -> anyhow::Result<Outcome> {
         .with_context(|| {
             format!("nothing left after the cut (the log spans t = {t0:.3} .. {t1:.3} s)")
         })?;
-    write(&cut, &args.output, format)
+    let df = with_start_time(cut.df(), log.meta.start_time_ns)
         .with_context(|| format!("writing {}", args.output.display()))?;
+    match format {
+        TableFormat::Parquet => write_parquet_df(&df, &args.output),
+        TableFormat::Csv => write_csv_df(&df, &args.output),
+    }
+    .with_context(|| format!("writing {}", args.output.display()))?;
     ctx.note(format!(
         "wrote {} rows ({} actors) to {}",
         cut.len(),
@@ -95,4 +103,14 @@ pub fn run(ctx: &Ctx, args: &ConvertArgs) -> anyhow::Result<Outcome> {
         args.output.display()
     ));
     Ok(Outcome::CLEAN)
+}
+
+/// The frame's columns and `start_time`: the log's `t = 0` as an instant (nanoseconds, UTC, the
+/// type of every absolute time in the scan outputs) in every row, null when the log records none.
+fn with_start_time(df: &DataFrame, start_time_ns: Option<i64>) -> PolarsResult<DataFrame> {
+    let start = Series::new("start_time".into(), vec![start_time_ns; df.height()])
+        .cast(&mlcp_scan::report::timestamp_type())?;
+    let mut out = df.clone();
+    out.with_column(Column::from(start))?;
+    Ok(out)
 }

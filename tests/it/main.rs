@@ -5,6 +5,7 @@
 //! `cargo test --features lstm -p mlcp-audit --test it FILE::`.
 
 mod common;
+mod emulator_common;
 mod report_common;
 mod s3_common;
 mod scan_common;
@@ -12,6 +13,7 @@ mod scan_common;
 mod annotate_cli;
 mod architecture;
 mod commonroad_cli;
+mod convert_cli;
 mod deploy_files;
 mod eval_cli;
 mod generate_cli;
@@ -36,6 +38,8 @@ mod scan_realism;
 mod scan_samples;
 mod shell_cli;
 mod sql_cli;
+mod storage_azure;
+mod storage_gcs;
 mod storage_http;
 mod storage_s3;
 mod sumo_corpus;
