@@ -258,7 +258,8 @@ fn first_impact_at_speeds(
             // `clear_until`).
             let states = prev_states.or_else(|| Some((a.at(t0)?, b.at(t0)?)));
             if let Some((pa, pb)) = states {
-                let reach = (pa.vx.hypot(pa.vy) + pb.vx.hypot(pb.vy)) * (next - t0);
+                // Carried on at constant velocity, the boxes move by the relative velocity.
+                let reach = (pa.vx - pb.vx).hypot(pa.vy - pb.vy) * (next - t0);
                 let (qa, qb) = (pa.obb(), pb.obb());
                 let gap = (qa.cx - qb.cx).hypot(qa.cy - qb.cy) - qa.radius() - qb.radius();
                 if gap < reach {
