@@ -161,3 +161,73 @@ fn convert_of_a_log_without_a_recorded_start_writes_a_null_start_time() {
     let rows = csv_rows(&std::fs::read_to_string(w.path("h.csv")).unwrap());
     assert!(!rows.is_empty() && rows.iter().all(|r| r["start_time"].is_empty()));
 }
+
+/// A converted table scanned again keeps the log's start: `logs.csv` gives the same
+/// `start_time` for the MCAP and for its CSV and Parquet copies, with no warning about the
+/// column. A `start_time` cell that is not a time, or a second start in one table, is an error
+/// row naming the file, the column and the row; the other logs are scanned.
+#[test]
+fn a_converted_table_scanned_again_keeps_the_logs_start() {
+    let w = Workdir::new();
+    let frame = synthetic_frame(4.0, 20.0, 3, 11).unwrap();
+    let start = 1_766_620_800_123_456_789;
+    std::fs::create_dir_all(w.path("logs")).unwrap();
+    mcap::write(
+        &frame,
+        &w.path("logs/odd.mcap"),
+        &WriteOptions {
+            start_time_ns: start,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for ext in ["csv", "parquet"] {
+        let o = w.run(&[
+            "-q",
+            "convert",
+            w.path("logs/odd.mcap").to_str().unwrap(),
+            "-o",
+            w.path(&format!("logs/odd_copy.{ext}")).to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    let o = w.run(&["scan", "logs", "--out", "scan"]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("ignored columns"), "{}", stderr(&o));
+    let logs = csv_rows(&std::fs::read_to_string(w.path("scan/logs.csv")).unwrap());
+    assert_eq!(logs.len(), 3);
+    for l in &logs {
+        assert_eq!(l["status"], "ok", "{l:?}");
+        assert_eq!(l["start_time"], rfc3339(start), "{l:?}");
+    }
+    // Broken copies of the CSV: a cell that is not a time, and a second start.
+    let text = std::fs::read_to_string(w.path("logs/odd_copy.csv")).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let other = rfc3339(start + 1_000_000_000);
+    let swap = |line: &str, to: &str| match line.rsplit_once(',') {
+        Some((head, _)) => format!("{head},{to}"),
+        None => line.to_string(),
+    };
+    lines[3] = swap(&lines[3], "yesterday");
+    std::fs::create_dir_all(w.path("bad")).unwrap();
+    w.write("bad/not_a_time.csv", lines.join("\n") + "\n");
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    lines[5] = swap(&lines[5], &other);
+    w.write("bad/two_starts.csv", lines.join("\n") + "\n");
+    w.write("bad/fine.csv", &text);
+    let o = w.run(&["-q", "scan", "bad", "--out", "scan_bad"]);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    let logs = csv_rows(&std::fs::read_to_string(w.path("scan_bad/logs.csv")).unwrap());
+    let row = |name: &str| logs.iter().find(|l| l["log"].ends_with(name)).unwrap();
+    assert_eq!(row("fine.csv")["status"], "ok");
+    let e = &row("not_a_time.csv")["error"];
+    assert!(
+        e.contains("start_time") && e.contains("data row 3") && e.contains("yesterday"),
+        "{e}"
+    );
+    let e = &row("two_starts.csv")["error"];
+    assert!(
+        e.contains("start_time") && e.contains("data row 5") && e.contains("another start"),
+        "{e}"
+    );
+}

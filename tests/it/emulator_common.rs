@@ -473,11 +473,8 @@ pub fn a_missing_bucket_or_object_is_an_error_naming_the_location<S: LocalStore>
     let o = s.run(&["-q", "scan", &format!("{no_bucket}/"), "--out", out]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
-    let first = e.lines().next().unwrap_or_default();
-    assert!(
-        first.contains(&no_bucket) && first.contains(bucket_error),
-        "{e}"
-    );
+    assert_eq!(e.trim_end().lines().count(), 1, "one line: {e}");
+    assert!(e.contains(&no_bucket) && e.contains(bucket_error), "{e}");
     let cases: [(Vec<String>, String); 4] = [
         (
             vec!["scan".into(), s.url("fleet", "nothing-here/")],

@@ -1,6 +1,8 @@
 //! Plain tables (CSV with a header row, or Parquet) in the canonical columns. `yaw`, `ax`, `ay`
 //! may be missing (derived), `role` may be missing (then `--ego` names the ego, else every actor
-//! is `other`); integer columns are widened to f64; any other column is ignored.
+//! is `other`); integer columns are widened to f64. A `start_time` column (as `convert` writes
+//! it: a UTC timestamp in Parquet, RFC 3339 text in CSV) is the log's start, the instant of
+//! `t = 0`; any other column is ignored.
 
 use super::{IngestError, IngestErrorKind, Log, LogFormat, ReadOptions};
 use mlcp_frame::{schema, FrameBuilder, ObjectClass, RawSample, Role};
@@ -23,11 +25,76 @@ pub fn read(path: &Path, format: LogFormat, opts: &ReadOptions) -> Result<Log, I
         _ => read_csv(path).map_err(err)?,
     };
     let (builder, ignored) = builder_from_df(&df, opts).map_err(err)?;
+    let start = start_time_ns(&df).map_err(err)?;
     let (frame, mut warnings) = builder.finish().map_err(|e| err(e.into()))?;
     if !ignored.is_empty() {
         warnings.push(format!("ignored columns: {}", ignored.join(", ")));
     }
-    Ok(Log::without_topics(path, format, frame, warnings))
+    let mut log = Log::without_topics(path, format, frame, warnings);
+    log.meta.start_time_ns = start;
+    Ok(log)
+}
+
+/// An RFC 3339 time as nanoseconds since the Unix epoch (UTC).
+fn rfc3339_ns(s: &str) -> Option<i64> {
+    chrono::DateTime::parse_from_rfc3339(s)
+        .ok()?
+        .timestamp_nanos_opt()
+}
+
+/// The name of the column that holds the log's start.
+pub const START_TIME: &str = "start_time";
+
+/// The log's start from its `start_time` column (nanoseconds since the Unix epoch, UTC): the
+/// first non-empty value; `None` without the column or with only empty cells. A value that is
+/// not a time, or cells that disagree, name the column and the row.
+fn start_time_ns(df: &DataFrame) -> Result<Option<i64>, IngestErrorKind> {
+    let Ok(col) = df.column(START_TIME) else {
+        return Ok(None);
+    };
+    let bad = |why: String| IngestErrorKind::Table(format!("column `{START_TIME}`: {why}"));
+    let ns: Vec<Option<i64>> = match col.dtype() {
+        DataType::Datetime(_, _) => {
+            let c = col
+                .cast(&DataType::Datetime(TimeUnit::Nanoseconds, None))
+                .map_err(|e| bad(e.to_string()))?;
+            let phys = c
+                .to_physical_repr()
+                .cast(&DataType::Int64)
+                .map_err(|e| bad(e.to_string()))?;
+            phys.i64().map_err(|e| bad(e.to_string()))?.iter().collect()
+        }
+        DataType::String => col
+            .str()
+            .map_err(|e| bad(e.to_string()))?
+            .iter()
+            .enumerate()
+            .map(|(i, v)| match v.map(str::trim).filter(|s| !s.is_empty()) {
+                None => Ok(None),
+                Some(s) => rfc3339_ns(s).map(Some).ok_or_else(|| {
+                    bad(format!(
+                        "data row {}: `{s}` is not an RFC 3339 UTC time (e.g. 2024-01-31T08:00:00.000000000Z)",
+                        i + 1
+                    ))
+                }),
+            })
+            .collect::<Result<_, _>>()?,
+        DataType::Null => return Ok(None),
+        other => return Err(bad(format!("is {other}, not a UTC timestamp"))),
+    };
+    let mut first: Option<(usize, i64)> = None;
+    for (i, v) in ns.iter().enumerate() {
+        let Some(v) = *v else { continue };
+        match first {
+            None => first = Some((i, v)),
+            Some((_, f)) if f == v => {}
+            Some(_) => return Err(bad(format!(
+                "data row {} gives another start than the rows before it (one log has one start)",
+                i + 1
+            ))),
+        }
+    }
+    Ok(first.map(|(_, v)| v))
 }
 
 /// Reads a CSV with a header row; numeric columns are inferred from the whole file.
@@ -209,7 +276,7 @@ fn builder_from_df(
         .get_column_names()
         .into_iter()
         .map(|s| s.to_string())
-        .filter(|c| !schema::COLUMNS.contains(&c.as_str()))
+        .filter(|c| !schema::COLUMNS.contains(&c.as_str()) && c != START_TIME)
         .collect();
     Ok((b, ignored))
 }

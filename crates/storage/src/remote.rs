@@ -152,6 +152,8 @@ fn one_line(s: &str) -> String {
     if let Some(code) = tag("Code") {
         out = format!("{} {code}", out.trim_end_matches(':'));
         if let Some(m) = tag("Message") {
+            // Azure's message carries its RequestId and Time on lines of their own.
+            let m = m.split_whitespace().collect::<Vec<_>>().join(" ");
             out = format!("{out}: {m}");
         }
     }
@@ -377,6 +379,12 @@ mod tests {
             "Error performing list request: Server returned 404 Not Found NoSuchBucket: The specified bucket does not exist"
         );
         assert_eq!(one_line("a\n  b"), "a b");
+        // Azure's message holds its request id and time on lines of their own.
+        let az = "Server returned 404 Not Found: <?xml version=\"1.0\"?><Error><Code>ContainerNotFound</Code><Message>The specified container does not exist.\nRequestId:9c1e\nTime:2026-12-25T11:00:00.000Z</Message></Error>";
+        assert_eq!(
+            one_line(az),
+            "Server returned 404 Not Found ContainerNotFound: The specified container does not exist. RequestId:9c1e Time:2026-12-25T11:00:00.000Z"
+        );
     }
 
     #[test]
