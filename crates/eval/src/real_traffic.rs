@@ -12,7 +12,7 @@ use crate::corpus::Part;
 use crate::error::{bail, Context, EvalError};
 use mlcp_fault::FaultConfig;
 use mlcp_features::condition::condition_frame;
-use mlcp_frame::TrajectoryFrame;
+use mlcp_frame::{ActorTrack, TrajectoryFrame};
 use mlcp_ingest::{read_log, ReadOptions};
 use mlcp_report::stats::Rate;
 use mlcp_scan::{scan_conditioned, EgoChoice, EventKind, ScanSettings, WindowScorer};
@@ -146,6 +146,9 @@ pub struct JudgedAlert {
     pub min_ttc_s: f64,
     /// A serious conflict (`true`) or a false alert.
     pub serious: bool,
+    /// The recording of the pair ends before the horizon does (the scene, or either track,
+    /// ends): what came after is not seen, so a false alert may be a conflict left unrecorded.
+    pub censored: bool,
 }
 
 /// What one scene gave.
@@ -163,6 +166,12 @@ pub struct SceneResult {
     pub contacts: usize,
     /// Why the scene could not be scanned, if it could not.
     pub error: Option<String>,
+}
+
+/// Whether the recording of the pair `e`, `o` ends before `to`, the end of an alert's horizon
+/// ([`JudgedAlert::censored`]).
+fn censored(e: &ActorTrack, o: &ActorTrack, to: f64) -> bool {
+    to > e.time_range().1.min(o.time_range().1) + 1e-9
 }
 
 /// Scans one scene, each vehicle as the ego, and judges every alert from `raw`.
@@ -235,6 +244,7 @@ fn scan_scene(
                     min_gap_m,
                     min_ttc_s,
                     serious: min_ttc_s < SERIOUS_TTC_S || min_gap_m < SERIOUS_GAP_M,
+                    censored: censored(e, o, to),
                 });
             }
         }
@@ -280,6 +290,8 @@ pub struct Row {
     pub false_model: usize,
     pub false_ttc: usize,
     pub false_both: usize,
+    /// False alerts whose horizon the recording does not cover ([`JudgedAlert::censored`]).
+    pub false_censored: usize,
     pub collisions: usize,
     pub artefacts: usize,
     pub ends_close: usize,
@@ -309,6 +321,7 @@ pub fn row(group: &str, results: &[SceneResult], keep: impl Fn(&SceneResult) -> 
         false_model: false_of("model"),
         false_ttc: false_of("ttc"),
         false_both: false_of("both"),
+        false_censored: alerts.iter().filter(|a| !a.serious && a.censored).count(),
         collisions: picked.iter().map(|r| r.collisions).sum(),
         artefacts: picked.iter().map(|r| r.artefacts).sum(),
         ends_close: picked.iter().map(|r| r.ends_close).sum(),
@@ -373,17 +386,19 @@ pub fn markdown(r: &RealTraffic) -> String {
          Scorer `{}` (model {}, threshold {:.2}), each vehicle as the ego. An alert is a \
          *serious conflict* when its pair came within {SERIOUS_TTC_S} s of contact at constant \
          velocity or within {SERIOUS_GAP_M} m (recorded boxes, over the alert's horizon), \
-         else a *false alert*. Intervals: exact Poisson, 95 %.\n\n",
+         else a *false alert*; *censored*: the pair's recording ends before the alert's horizon \
+         does, so what followed is not seen (counted as false all the same). Intervals: exact \
+         Poisson, 95 %.\n\n",
         r.part, r.scorer, r.model, r.threshold
     );
     s.push_str(
         "| group | scenes | vehicle-hours | alerts | serious | false | false / veh-h [95 %] \
-         | false: model / ttc / both | collisions | artefacts | ends close | contacts |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | false: model / ttc / both | false censored | collisions | artefacts | ends close | contacts |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for w in &r.rows {
         s.push_str(&format!(
-            "| {} | {} | {:.3} | {} | {} | {} | {} | {} / {} / {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {:.3} | {} | {} | {} | {} | {} / {} / {} | {} | {} | {} | {} | {} |\n",
             w.group,
             w.scenes,
             w.vehicle_hours,
@@ -394,6 +409,7 @@ pub fn markdown(r: &RealTraffic) -> String {
             w.false_model,
             w.false_ttc,
             w.false_both,
+            w.false_censored,
             w.collisions,
             w.artefacts,
             w.ends_close,
@@ -439,11 +455,11 @@ pub fn markdown(r: &RealTraffic) -> String {
 pub fn alerts_csv(r: &RealTraffic) -> String {
     let mut s = String::from(
         "file,dataset,road_type,ego_id,other_id,start_t,end_t,source,peak_score,min_gap_m,\
-         min_ttc_s,verdict\n",
+         min_ttc_s,verdict,censored\n",
     );
     for a in r.scenes.iter().flat_map(|x| &x.alerts) {
         s.push_str(&format!(
-            "{},{},{},{},{},{:.3},{:.3},{},{:.4},{:.3},{:.3},{}\n",
+            "{},{},{},{},{},{:.3},{:.3},{},{:.4},{:.3},{:.3},{},{}\n",
             a.file,
             a.dataset,
             a.road_type,
@@ -455,7 +471,8 @@ pub fn alerts_csv(r: &RealTraffic) -> String {
             a.peak_score,
             a.min_gap_m,
             a.min_ttc_s,
-            if a.serious { "serious" } else { "false" }
+            if a.serious { "serious" } else { "false" },
+            a.censored
         ));
     }
     s
@@ -465,13 +482,13 @@ pub fn alerts_csv(r: &RealTraffic) -> String {
 pub fn rows_csv(r: &RealTraffic) -> String {
     let mut s = String::from(
         "group,scenes,vehicle_hours,alerts,serious,false_alerts,false_per_vehicle_hour,lo,hi,\
-         false_model,false_ttc,false_both,collisions,artefacts,ends_close,contacts\n",
+         false_model,false_ttc,false_both,false_censored,collisions,artefacts,ends_close,contacts\n",
     );
     let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
     for w in &r.rows {
         let q = &w.false_per_vehicle_hour;
         s.push_str(&format!(
-            "{},{},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             w.group,
             w.scenes,
             w.vehicle_hours,
@@ -484,6 +501,7 @@ pub fn rows_csv(r: &RealTraffic) -> String {
             w.false_model,
             w.false_ttc,
             w.false_both,
+            w.false_censored,
             w.collisions,
             w.artefacts,
             w.ends_close,
@@ -583,6 +601,18 @@ pub fn plot_sweep(r: &RealTraffic, stem: &Path) -> Result<(), EvalError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_alert_whose_horizon_outlasts_either_track_is_censored() {
+        use mlcp_testkit::scripted::{frame, Script};
+        let long = frame(&[Script::new(0, 0.0, 0.0, 20.0)], 0.1, 10.0);
+        let short = frame(&[Script::new(1, 30.0, 0.0, 15.0)], 0.1, 6.0);
+        let (e, o) = (long.track(0).unwrap(), short.track(1).unwrap());
+        assert!(!censored(&e, &o, 5.9));
+        assert!(!censored(&e, &o, 6.0));
+        assert!(censored(&e, &o, 6.1));
+        assert!(censored(&o, &e, 6.1));
+    }
 
     #[test]
     fn manifest_rows_and_bad_names() {

@@ -88,10 +88,12 @@ fn start_time_ns(df: &DataFrame) -> Result<Option<i64>, IngestErrorKind> {
         match first {
             None => first = Some((i, v)),
             Some((_, f)) if f == v => {}
-            Some(_) => return Err(bad(format!(
+            Some(_) => {
+                return Err(bad(format!(
                 "data row {} gives another start than the rows before it (one log has one start)",
                 i + 1
-            ))),
+            )))
+            }
         }
     }
     Ok(first.map(|(_, v)| v))
