@@ -1,8 +1,9 @@
-//! What the `az://` and `gs://` suites share (tests/it/storage_azure.rs against Azurite,
-//! tests/it/storage_gcs.rs against gcp-storage-emulator): a small HTTP/1.1 client for the tests'
+//! What the object-storage suites share (tests/it/storage_s3.rs against moto,
+//! tests/it/storage_azure.rs against Azurite, tests/it/storage_gcs.rs against
+//! gcp-storage-emulator): a small HTTP/1.1 client for the tests'
 //! own set-up calls, [`LocalStore`] (what each local server offers the tests: make a bucket, put,
 //! get and list objects, and the environment that points mlcp-audit at it, with a fake secret in
-//! it), and the test bodies both suites run, which follow tests/it/storage_s3.rs: a prefix scan
+//! it), and the test bodies every suite runs: a prefix scan
 //! equals the scan of the same files on disk; a killed sharded scan, rerun, ends as an
 //! uninterrupted one with each input once in the manifest; a missing bucket, prefix or object is
 //! an error naming the location; MCAP objects are read by ranges.
@@ -106,7 +107,7 @@ pub fn wait_until(what: &str, mut answers: impl FnMut() -> bool) {
 
 /// A local object store the tests run mlcp-audit against.
 pub trait LocalStore {
-    /// The URL scheme: `az` or `gs`.
+    /// The URL scheme: `s3`, `az` or `gs`.
     const SCHEME: &'static str;
     fn make_bucket(&self, bucket: &str);
     fn put(&self, bucket: &str, key: &str, data: &[u8]);

@@ -246,3 +246,24 @@ pub fn stdout(o: &Output) -> String {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// moto as one of the stores the shared storage suites run against
+/// (tests/it/emulator_common.rs).
+impl crate::emulator_common::LocalStore for Moto {
+    const SCHEME: &'static str = "s3";
+    fn make_bucket(&self, bucket: &str) {
+        Moto::make_bucket(self, bucket)
+    }
+    fn put(&self, bucket: &str, key: &str, data: &[u8]) {
+        Moto::put(self, bucket, key, data)
+    }
+    fn get(&self, bucket: &str, key: &str) -> Option<Vec<u8>> {
+        Moto::get(self, bucket, key)
+    }
+    fn list(&self, bucket: &str, prefix: &str) -> Vec<String> {
+        Moto::list(self, bucket, prefix)
+    }
+    fn command(&self) -> Command {
+        Moto::command(self)
+    }
+}
