@@ -153,7 +153,19 @@ fn html_renders_every_image_and_shows_the_json_numbers() {
         "no network"
     );
     let n_img = html.matches("<img ").count();
-    assert_eq!(n_img, 5, "rates, timeline, lead time, 2 events");
+    let report = json(&w.path("rep/report.json"));
+    let records = report["worst_events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e.get("pre_crash").is_some())
+        .count();
+    assert!(records >= 1, "the worst two hold a collision");
+    assert_eq!(
+        n_img,
+        5 + records,
+        "rates, timeline, lead time, 2 events, their pre-crash records"
+    );
     let page = w.write("check.html", instrumented(&html));
     let dom = dump_dom(&browser, &page, &w);
     let i = dom
@@ -168,7 +180,6 @@ fn html_renders_every_image_and_shows_the_json_numbers() {
             "image {k}: {imgs:?}"
         );
     }
-    let report = json(&w.path("rep/report.json"));
     let numbers = shown_numbers(&dom);
     assert!(numbers.len() > 150, "{}", numbers.len());
     for (ptr, shown) in &numbers {
