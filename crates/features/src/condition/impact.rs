@@ -252,17 +252,20 @@ fn first_impact_at_speeds(
                 }
             });
         }
-        if let Some(t0) = prev {
-            // Apart at both samples: a touch in between? The states at `t0` are looked up
-            // when it was skipped (the bound above says only that no touch came before
-            // `clear_until`).
+        let free = (oa.cx - ob.cx).hypot(oa.cy - ob.cy) - oa.radius() - ob.radius();
+        // Apart at both samples: a touch in between? After a skipped sample the states at `t0`
+        // are looked up only when the boxes are now near enough to have touched since (they
+        // part no faster than `closing`).
+        let near = |t0: f64| prev_states.is_some() || free <= closing * (next - t0);
+        if let Some(t0) = prev.filter(|&t0| near(t0)) {
             let states = prev_states.or_else(|| Some((a.at(t0)?, b.at(t0)?)));
             if let Some((pa, pb)) = states {
                 // Carried on at constant velocity, the boxes move by the relative velocity.
                 let reach = (pa.vx - pb.vx).hypot(pa.vy - pb.vy) * (next - t0);
                 let (qa, qb) = (pa.obb(), pb.obb());
-                let gap = (qa.cx - qb.cx).hypot(qa.cy - qb.cy) - qa.radius() - qb.radius();
-                if gap < reach {
+                // The circles first, then (side by side they overlap) the boxes' own distance.
+                let circles = (qa.cx - qb.cx).hypot(qa.cy - qb.cy) - qa.radius() - qb.radius();
+                if circles < reach && qa.distance(&qb) < reach {
                     if let Some(pulse) =
                         touch_between(a, b, [&pa, &pb, &sa, &sb], (t0, next), min_pulse_mps)
                     {
@@ -278,7 +281,6 @@ fn first_impact_at_speeds(
                 }
             }
         }
-        let free = (oa.cx - ob.cx).hypot(oa.cy - ob.cy) - oa.radius() - ob.radius();
         if free > 0.0 && closing > 0.0 {
             clear_until = next + free / closing;
         }
