@@ -200,6 +200,27 @@ fn a_converted_table_scanned_again_keeps_the_logs_start() {
         assert_eq!(l["status"], "ok", "{l:?}");
         assert_eq!(l["start_time"], rfc3339(start), "{l:?}");
     }
+    // A cut from 1.5 s: read back, its first sample is t = 0 and the log starts 1.5 s later,
+    // so every absolute time is the uncut log's.
+    std::fs::create_dir_all(w.path("cut")).unwrap();
+    let o = w.run(&[
+        "-q",
+        "convert",
+        w.path("logs/odd.mcap").to_str().unwrap(),
+        "-o",
+        w.path("cut/odd_cut.csv").to_str().unwrap(),
+        "--start",
+        "1.5",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = w.run(&["-q", "scan", "cut", "--out", "scan_cut"]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
+    let logs = csv_rows(&std::fs::read_to_string(w.path("scan_cut/logs.csv")).unwrap());
+    assert_eq!(
+        logs[0]["start_time"],
+        rfc3339(start + 1_500_000_000),
+        "{logs:?}"
+    );
     // Broken copies of the CSV: a cell that is not a time, and a second start.
     let text = std::fs::read_to_string(w.path("logs/odd_copy.csv")).unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();

@@ -25,7 +25,23 @@ pub fn read(path: &Path, format: LogFormat, opts: &ReadOptions) -> Result<Log, I
         _ => read_csv(path).map_err(err)?,
     };
     let (builder, ignored) = builder_from_df(&df, opts).map_err(err)?;
-    let start = start_time_ns(&df).map_err(err)?;
+    // `start_time` is the instant of the table's `t = 0`; the frame's `t` starts at its first
+    // sample (a cut made by `convert --start` begins later), so the log starts that much later.
+    let start = match start_time_ns(&df).map_err(err)? {
+        Some(ns) => {
+            let t0 = f64_column(&df, schema::T)
+                .map_err(err)?
+                .into_iter()
+                .filter(|t| t.is_finite())
+                .fold(f64::INFINITY, f64::min);
+            Some(if t0.is_finite() {
+                ns + (t0 * 1e9).round() as i64
+            } else {
+                ns
+            })
+        }
+        None => None,
+    };
     let (frame, mut warnings) = builder.finish().map_err(|e| err(e.into()))?;
     if !ignored.is_empty() {
         warnings.push(format!("ignored columns: {}", ignored.join(", ")));
