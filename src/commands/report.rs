@@ -149,7 +149,10 @@ pub fn run(ctx: &Ctx, args: &ReportArgs) -> anyhow::Result<Outcome> {
     };
     if formats.html || formats.md || formats.json {
         for note in pre_crash_records(&mut report, &out)? {
-            ctx.note(format!("note: {note}"));
+            report.notices.push(mlcp_report::metrics::Notice {
+                kind: "pre_crash_record".into(),
+                message: note,
+            });
         }
     }
     let written = write_report(&mut report, &set, &dirs, &out, formats, &args.title)?;
@@ -228,7 +231,16 @@ fn pre_crash_record(
         ego_id: Some(e.ego_id),
         ..mlcp_ingest::ReadOptions::default()
     };
+    // The path as the scan was given it (relative ones from the folder `report` runs in).
     let log = mlcp_storage::input::read_location(&e.log, &opts).map_err(|err| err.to_string())?;
+    let (t0, t1) = log.frame.time_range();
+    if e.start_t < t0 || e.start_t > t1 {
+        return Err(format!(
+            "the log now runs from {t0:.2} s to {t1:.2} s, not to the collision at {:.2} s \
+             (changed since the scan?)",
+            e.start_t
+        ));
+    }
     let mut s = QuerySettings::new(Selection::At(e.start_t), mlcp_fault::FaultConfig::default());
     s.ego = Some(e.ego_id);
     s.actor = Some(e.other_id);

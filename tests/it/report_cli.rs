@@ -360,6 +360,14 @@ fn worst_collisions_carry_their_pre_crash_record() {
         "{err}"
     );
     let r2 = json(&w.path("rep2/report.json"));
+    let notices = r2["notices"].as_array().unwrap();
+    assert!(
+        notices
+            .iter()
+            .any(|n| n["kind"] == "pre_crash_record"
+                && n["message"].as_str().unwrap().contains(first)),
+        "{notices:?}"
+    );
     assert!(r2["worst_events"]
         .as_array()
         .unwrap()

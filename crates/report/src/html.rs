@@ -278,7 +278,7 @@ fn worst(out: &mut String, r: &Report, images: &Images) {
         .filter_map(|(k, e)| e.impact.as_ref().map(|i| (k, i)))
         .collect();
     if !impacts.is_empty() {
-        out.push_str("<h3>The collisions' impacts</h3>\n<p>Speeds just before the contact (at a recorded impact: each vehicle's last sample before it, smoothed from pre-impact samples only) and the change of velocity across it (delta-v, over 0.25 s). The 5 s before each impact: the pre-crash records below.</p>\n<table id=\"impacts\"><tr><th>rank</th><th>ego speed (m/s)</th><th>other speed (m/s)</th><th>relative speed (m/s)</th><th>ego delta-v (m/s)</th><th>other delta-v (m/s)</th><th class=\"t\">recorded impact</th></tr>\n");
+        out.push_str("<h3>The collisions' impacts</h3>\n<p>Speeds just before the contact (at a recorded impact: each vehicle's last sample before it, smoothed from pre-impact samples only) and the change of velocity across it (delta-v, over 0.25 s). The 5 s before each impact: the pre-crash records below, for the logs that could be read again (the notices above name the others).</p>\n<table id=\"impacts\"><tr><th>rank</th><th>ego speed (m/s)</th><th>other speed (m/s)</th><th>relative speed (m/s)</th><th>ego delta-v (m/s)</th><th>other delta-v (m/s)</th><th class=\"t\">recorded impact</th></tr>\n");
         for (k, im) in impacts {
             let p = format!("/worst_events/{k}/impact");
             let _ = writeln!(
