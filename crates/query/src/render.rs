@@ -339,7 +339,9 @@ fn braking_grid(cells: &[super::braking::BrakingCell], out: &mut String) {
                         "{} m/s, {}",
                         opt(c.impact_speed_mps, 1),
                         c.energy_saved
-                            .map_or("–".into(), |e| format!("{:.0} %", 100.0 * e))
+                            // `+ 0.0` turns a rounded -0 (a saving of less than
+                            // 0.5 %, either way) into 0.
+                            .map_or("–".into(), |e| format!("{:.0} %", (100.0 * e).round() + 0.0))
                     ),
                     None => "–".into(),
                 };
