@@ -341,7 +341,10 @@ fn braking_grid(cells: &[super::braking::BrakingCell], out: &mut String) {
                         c.energy_saved
                             // `+ 0.0` turns a rounded -0 (a saving of less than
                             // 0.5 %, either way) into 0.
-                            .map_or("–".into(), |e| format!("{:.0} %", (100.0 * e).round() + 0.0))
+                            .map_or("–".into(), |e| format!(
+                                "{:.0} %",
+                                (100.0 * e).round() + 0.0
+                            ))
                     ),
                     None => "–".into(),
                 };

@@ -391,13 +391,14 @@ fn collision_info(
     })
 }
 
-/// Every actor but `target`, with its usable end: its recorded contact with the target's
-/// collision partner pair, or its track's end.
+/// Every actor but `target`, with its usable end: for the collision `partner`, `until` (the end
+/// of its own motion: the last sample before a recorded impact, else the contact), for the
+/// others their track's end.
 fn usable<'a>(
     others: &[ActorTrack<'a>],
     skip: u64,
     partner: u64,
-    tc: f64,
+    until: f64,
 ) -> Vec<(ActorTrack<'a>, f64)> {
     others
         .iter()
@@ -406,7 +407,7 @@ fn usable<'a>(
             (
                 *o,
                 if o.actor_id == partner {
-                    tc
+                    until
                 } else {
                     o.time_range().1
                 },
@@ -459,7 +460,9 @@ fn counterfactuals(
         Some(a) => {
             let input = BrakingInput {
                 ego: *ego,
-                others: usable(others, ego.actor_id, c.other_id, tc),
+                // The other's motion is its own up to the last sample before a recorded
+                // impact (after it, the crash pushes it), then carried on.
+                others: usable(others, ego.actor_id, c.other_id, facts.recorded_until_t),
                 alert_t: a.start_t,
                 alert_other_id: a.other_id,
                 collision_t: tc,
@@ -511,7 +514,7 @@ fn counterfactuals(
     } else {
         ego.actor_id
     };
-    let rest = usable(&everyone, target_id, partner, tc);
+    let rest = usable(&everyone, target_id, partner, facts.recorded_until_t);
     let scene = PerturbScene::new(
         (*target, tc),
         &road.road,
