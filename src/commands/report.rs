@@ -269,6 +269,7 @@ fn pre_crash_record(
     let (columns, rows) = mlcp_query::precrash::pre_crash_table(&rec, e.ego_id);
     Ok(mlcp_report::severity::EventRecord {
         title,
+        legend: mlcp_query::precrash::PRE_CRASH_TABLE_KEY.to_string(),
         columns,
         rows,
         plot: Some(format!("plots/{stem}.png")),

@@ -136,6 +136,21 @@ pub fn every_half_second(rows: &[PreCrashRow]) -> Vec<&PreCrashRow> {
     out
 }
 
+/// `v` with `p` decimals, a value that rounds to zero as plain zero (not "-0.0").
+fn fixed(v: f64, p: usize) -> String {
+    let s = format!("{v:.p$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
+/// The legend of [`pre_crash_table`]'s cells.
+pub const PRE_CRASH_TABLE_KEY: &str = "each cell: conditioned | recorded; accel along the heading \
+    (m/s², negative braking); in lane: offset from the lane centre (m, + left); braking: \
+    conditioned deceleration ≥ 1.5 m/s²";
+
 /// The record as a table of text every 0.5 s ([`every_half_second`]), both vehicles (`ego_id`
 /// named "ego"), each cell "conditioned | recorded": the column names and the rows.
 pub fn pre_crash_table(rec: &PreCrashRecord, ego_id: u64) -> (Vec<String>, Vec<Vec<String>>) {
@@ -150,7 +165,7 @@ pub fn pre_crash_table(rec: &PreCrashRecord, ego_id: u64) -> (Vec<String>, Vec<V
     ]
     .map(String::from)
     .to_vec();
-    let f = |x: Option<f64>, p: usize| x.map_or("–".to_string(), |v| format!("{v:.p$}"));
+    let f = |x: Option<f64>, p: usize| x.map_or("–".to_string(), |v| fixed(v, p));
     let mut rows = Vec::new();
     for v in &rec.vehicles {
         let who = if v.actor_id == ego_id {
@@ -161,15 +176,19 @@ pub fn pre_crash_table(rec: &PreCrashRecord, ego_id: u64) -> (Vec<String>, Vec<V
         for r in every_half_second(&v.rows) {
             rows.push(vec![
                 who.clone(),
-                format!("{:.2}", r.t_to_impact_s),
-                format!("{:.1} | {:.1}", r.speed_mps, r.raw_speed_mps),
-                format!("{:.1} | {}", r.accel_mps2, f(r.raw_accel_mps2, 1)),
+                fixed(r.t_to_impact_s, 2),
+                format!("{} | {}", fixed(r.speed_mps, 1), fixed(r.raw_speed_mps, 1)),
+                format!("{} | {}", fixed(r.accel_mps2, 1), f(r.raw_accel_mps2, 1)),
                 format!(
                     "{} | {}",
                     f(r.yaw_rate_radps, 2),
                     f(r.raw_yaw_rate_radps, 2)
                 ),
-                format!("{:.2} | {:.2}", r.lane_offset_m, r.raw_lane_offset_m),
+                format!(
+                    "{} | {}",
+                    fixed(r.lane_offset_m, 2),
+                    fixed(r.raw_lane_offset_m, 2)
+                ),
                 if r.braking { "yes" } else { "" }.to_string(),
             ]);
         }
@@ -180,6 +199,15 @@ pub fn pre_crash_table(rec: &PreCrashRecord, ego_id: u64) -> (Vec<String>, Vec<V
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_value_that_rounds_to_zero_prints_as_zero() {
+        assert_eq!(fixed(-0.004, 2), "0.00");
+        assert_eq!(fixed(-0.04, 1), "0.0");
+        assert_eq!(fixed(-0.06, 1), "-0.1");
+        assert_eq!(fixed(-12.5, 1), "-12.5");
+        assert_eq!(fixed(0.0, 2), "0.00");
+    }
     use mlcp_fault::LaneWidth;
     use mlcp_testkit::scripted::{frame, Script};
 

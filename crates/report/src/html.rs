@@ -290,7 +290,11 @@ fn worst(out: &mut String, r: &Report, images: &Images) {
                 n(&format!("{p}/relative_speed_mps"), im.relative_speed_mps),
                 n(&format!("{p}/ego_delta_v_mps"), im.ego_delta_v_mps),
                 n(&format!("{p}/other_delta_v_mps"), im.other_delta_v_mps),
-                if im.recorded_impact { "yes" } else { "no" }
+                match (im.recorded_impact, im.between_samples) {
+                    (true, true) => "yes, between two samples",
+                    (true, false) => "yes",
+                    _ => "no",
+                }
             );
         }
         out.push_str("</table>\n");
@@ -326,8 +330,9 @@ fn pre_crash(out: &mut String, r: &Report, images: &Images) {
     for (rank, p) in with {
         let _ = writeln!(
             out,
-            "<h4 id=\"precrash-{rank}\">#{rank}: {}</h4>\n<table id=\"precrash-table-{rank}\"><tr>{}</tr>",
+            "<h4 id=\"precrash-{rank}\">#{rank}: {}</h4>\n<p>{}.</p>\n<table id=\"precrash-table-{rank}\"><tr>{}</tr>",
             esc(&p.title),
+            esc(&p.legend),
             p.columns
                 .iter()
                 .map(|c| format!("<th>{}</th>", esc(c)))

@@ -202,6 +202,7 @@ pub fn render(r: &Report, title: &str, plots: &[(String, String)]) -> String {
             e.rank,
             esc(&p.title)
         );
+        let _ = writeln!(o, "Every 0.5 s; {}.\n", esc(&p.legend));
         let _ = writeln!(
             o,
             "| {} |",

@@ -188,6 +188,8 @@ pub struct WorstEvent {
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct EventRecord {
     pub title: String,
+    /// What the cells hold.
+    pub legend: String,
     /// Column names of `rows`.
     pub columns: Vec<String>,
     pub rows: Vec<Vec<String>>,
@@ -206,6 +208,8 @@ pub struct Impact {
     pub ego_delta_v_mps: Option<f64>,
     pub other_delta_v_mps: Option<f64>,
     pub recorded_impact: bool,
+    /// The recorded impact falls between two samples (no sample shows the boxes overlapping).
+    pub between_samples: bool,
 }
 
 impl Impact {
@@ -222,6 +226,10 @@ impl Impact {
             other_delta_v_mps: f("other_delta_v_mps"),
             recorded_impact: i
                 .get("recorded_impact")
+                .and_then(serde_json::Value::as_bool)
+                .unwrap_or(false),
+            between_samples: i
+                .get("between_samples")
                 .and_then(serde_json::Value::as_bool)
                 .unwrap_or(false),
         })
