@@ -9,7 +9,7 @@
 //! The tests need the server, so they are `#[ignore]`d for `cargo test`; `.ci/run` installs
 //! moto into `target/moto-venv` and runs them with `cargo test --features lstm --test it storage_s3:: -- --ignored`.
 
-use crate::emulator_common as suite;
+use crate::emulator_common::{self as suite, LocalStore};
 use crate::s3_common;
 
 use s3_common::{stderr, stdout, Moto};
@@ -18,15 +18,6 @@ use std::time::{Duration, Instant};
 
 fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn manifest_lines(moto: &Moto, bucket: &str, key: &str) -> Vec<serde_json::Value> {
-    let text = moto.get(bucket, key).unwrap_or_default();
-    String::from_utf8_lossy(&text)
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
 }
 
 #[test]
@@ -84,7 +75,7 @@ fn a_bad_object_is_an_error_row_and_the_rest_goes_on() {
             "{rows}"
         );
     }
-    let lines = manifest_lines(&moto, "fleet", "sharded/manifest/part-0000-of-0001.jsonl");
+    let lines = moto.manifest_lines("fleet", "sharded/manifest/part-0000-of-0001.jsonl");
     assert_eq!(lines.len(), 5);
     let status = |name: &str| {
         let l = lines
