@@ -5,8 +5,6 @@
 //! mlcp-audit at the server. `MLCP_AUDIT_MOTO_SERVER` names another `moto_server` binary.
 #![allow(dead_code)]
 
-use std::io::{Read, Write};
-use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -27,13 +25,6 @@ fn moto_binary() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("target/moto-venv/bin/moto_server")
 }
 
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .expect("a free port on 127.0.0.1")
-}
-
 impl Moto {
     /// Starts the server and waits (at most 60 s) until it answers. A missing binary fails
     /// the test with how to install it.
@@ -45,7 +36,7 @@ impl Moto {
              python3 -m venv target/moto-venv && target/moto-venv/bin/pip install 'moto[server]==5.1.18'",
             bin.display()
         );
-        let port = free_port();
+        let port = crate::emulator_common::free_port();
         let child = Command::new(&bin)
             .args(["-H", "127.0.0.1", "-p", &port.to_string()])
             .stdin(Stdio::null())
@@ -75,39 +66,16 @@ impl Moto {
         path: &str,
         body: &[u8],
     ) -> std::io::Result<(u16, Vec<u8>)> {
-        let mut s = TcpStream::connect(("127.0.0.1", self.port))?;
-        s.set_read_timeout(Some(Duration::from_secs(30)))?;
         // moto does not check signatures, only whose the request is: an Authorization header
         // with the test's access key makes it the same account mlcp-audit uses.
-        let head = format!(
-            "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Length: {}\r\n\
-             Authorization: AWS4-HMAC-SHA256 Credential=testing/20260101/us-east-1/s3/aws4_request, SignedHeaders=host;x-amz-date, Signature=0\r\n\
-             x-amz-date: 20260101T000000Z\r\nConnection: close\r\n\r\n",
-            self.port,
-            body.len()
-        );
-        s.write_all(head.as_bytes())?;
-        s.write_all(body)?;
-        let mut resp = Vec::new();
-        s.read_to_end(&mut resp)?;
-        let end = resp
-            .windows(4)
-            .position(|w| w == b"\r\n\r\n")
-            .ok_or_else(|| std::io::Error::other("no HTTP header end"))?;
-        let head = String::from_utf8_lossy(&resp[..end]).to_string();
-        let status: u16 = head
-            .split_whitespace()
-            .nth(1)
-            .and_then(|c| c.parse().ok())
-            .ok_or_else(|| std::io::Error::other("no status"))?;
-        let mut body = resp[end + 4..].to_vec();
-        if head
-            .to_ascii_lowercase()
-            .contains("transfer-encoding: chunked")
-        {
-            body = dechunk(&body);
-        }
-        Ok((status, body))
+        let headers = [
+            (
+                "Authorization".to_string(),
+                "AWS4-HMAC-SHA256 Credential=testing/20260101/us-east-1/s3/aws4_request, SignedHeaders=host;x-amz-date, Signature=0".to_string(),
+            ),
+            ("x-amz-date".to_string(), "20260101T000000Z".to_string()),
+        ];
+        crate::emulator_common::http(self.port, method, path, &headers, body)
     }
 
     pub fn make_bucket(&self, bucket: &str) {
@@ -224,19 +192,6 @@ fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) {
             );
         }
     }
-}
-
-fn dechunk(mut b: &[u8]) -> Vec<u8> {
-    let mut out = Vec::new();
-    while let Some(i) = b.windows(2).position(|w| w == b"\r\n") {
-        let n = usize::from_str_radix(String::from_utf8_lossy(&b[..i]).trim(), 16).unwrap_or(0);
-        if n == 0 {
-            break;
-        }
-        out.extend_from_slice(&b[i + 2..i + 2 + n]);
-        b = &b[i + 2 + n + 2..];
-    }
-    out
 }
 
 pub fn stdout(o: &Output) -> String {
