@@ -139,6 +139,39 @@ pub struct EvalArgs {
     /// feature always leave it out).
     #[arg(long)]
     pub no_lstm: bool,
+    /// Table I on this many grouped splits (split seeds `--seed`, `--seed` + 1, ...): the
+    /// counts summed over them, each split's F1 beside (one split of a paper-sized set moves
+    /// F1 by about ±0.02).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub splits: usize,
+    /// The per-step features the learned models (forests, SVMs, LSTM) see, comma-separated
+    /// (e.g. `rel_x,rel_y,rel_vx,rel_vy,rel_ax,rel_ay`; an unknown name lists them all);
+    /// default all. The TTC and RSS rules read the full window.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub learned_features: Option<Vec<String>>,
+}
+
+/// Indices of `names` among the spec's step features; an unknown name is an error listing
+/// the known ones.
+fn step_columns(spec: &FeatureSpec, names: &[String]) -> anyhow::Result<Vec<usize>> {
+    if names.is_empty() {
+        anyhow::bail!("--learned-features needs at least one feature name");
+    }
+    names
+        .iter()
+        .map(|n| {
+            spec.step_features
+                .iter()
+                .position(|f| f == n.trim())
+                .with_context(|| {
+                    format!(
+                        "--learned-features: no step feature `{}` (known: {})",
+                        n.trim(),
+                        spec.step_features.join(", ")
+                    )
+                })
+        })
+        .collect()
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
@@ -189,7 +222,15 @@ pub fn run(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
             ..Default::default()
         }),
         rss: RssParams::default(),
+        learned_features: args
+            .learned_features
+            .as_deref()
+            .map(|n| step_columns(&spec, n))
+            .transpose()?,
     };
+    if args.splits == 0 {
+        anyhow::bail!("--splits must be at least 1");
+    }
     let paths = read_paths(data)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
@@ -242,7 +283,8 @@ pub fn run(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     }
     if all || args.experiment == Experiment::Rudimentary {
         let r = core_vs(
-            &lineup.forest,
+            &spec,
+            &lineup,
             &paths,
             base,
             "rudimentary paths",
@@ -259,7 +301,8 @@ pub fn run(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     }
     if all || args.experiment == Experiment::Variants {
         let r = core_vs(
-            &lineup.forest,
+            &spec,
+            &lineup,
             &paths,
             base,
             "variant paths",
@@ -293,7 +336,14 @@ fn run_table1(
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_default();
-    let t = table1(spec, lineup, paths, set, model.map(|m| (name.as_str(), m)))?;
+    let t = table1(
+        spec,
+        lineup,
+        paths,
+        set,
+        model.map(|m| (name.as_str(), m)),
+        args.splits,
+    )?;
     let md = report::table1_markdown(&t);
     write(&args.out, "table1.md", &md)?;
     let rows: Vec<(f64, &_)> = t.rows.iter().map(|r| (t.lead_s, r)).collect();

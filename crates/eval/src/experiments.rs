@@ -11,6 +11,7 @@ use mlcp_train::data::{PathMeta, WindowSet};
 use mlcp_train::split::Part;
 use mlcp_train::training::{split_windows, timed_fit, DEFAULT_FRACTIONS};
 use serde::Serialize;
+use std::borrow::Cow;
 use std::time::Instant;
 
 /// One classifier's held-out result.
@@ -21,13 +22,20 @@ pub struct ModelRow {
     /// Seconds to fit on the training windows (NaN when nothing is fitted).
     pub train_time_s: f64,
     pub note: String,
+    /// F1 on each test split (one entry for a single split).
+    pub f1_splits: Vec<f64>,
 }
 
-/// Table I: every model on the same grouped test split.
+/// Table I: every model on the same grouped test split, or on each of several (the counts
+/// summed over them).
 #[derive(Clone, Debug, Serialize)]
 pub struct Table1 {
     pub lead_s: f64,
+    /// Grouped splits scored (split seeds `seed`, `seed + 1`, ...).
+    pub splits: usize,
+    /// Training windows per split (mean over the splits).
     pub train_windows: usize,
+    /// Test windows per split (mean over the splits).
     pub test_windows: usize,
     pub rows: Vec<ModelRow>,
 }
@@ -44,6 +52,34 @@ pub struct Lineup {
     /// The LSTM (`None`: left out; only fitted in builds with the `lstm` feature).
     pub lstm: Option<LstmParams>,
     pub rss: RssParams,
+    /// The per-step features the learned models (forests, SVMs, LSTM) see, as indices into the
+    /// spec's step features; `None`: all of them. The TTC and RSS rules always read the full
+    /// window.
+    pub learned_features: Option<Vec<usize>>,
+}
+
+impl Lineup {
+    /// `set` as the learned models see it, and their features per step.
+    fn learned<'a>(&self, spec: &FeatureSpec, set: &'a WindowSet) -> (Cow<'a, WindowSet>, usize) {
+        let step_len = spec.step_features.len();
+        match &self.learned_features {
+            Some(cols) => (Cow::Owned(set.select_steps(cols, step_len)), cols.len()),
+            None => (Cow::Borrowed(set), step_len),
+        }
+    }
+
+    /// The same lineup with every learner's seed moved by `k` (the `k`-th repeated split).
+    fn reseeded(&self, k: u64) -> Lineup {
+        let mut l = self.clone();
+        l.forest.seed = l.forest.seed.wrapping_add(k);
+        if let Some(p) = &mut l.dtw_svm {
+            p.seed = p.seed.wrapping_add(k);
+        }
+        if let Some(p) = &mut l.lstm {
+            p.seed = p.seed.wrapping_add(k);
+        }
+        l
+    }
 }
 
 fn forest_row(
@@ -62,17 +98,17 @@ fn forest_row(
             "{} trees, max depth {}, majority vote",
             p.n_trees, p.max_depth
         ),
+        f1_splits: Vec::new(),
     })
 }
 
 fn dtw_svm_row(
-    spec: &FeatureSpec,
+    step_dim: usize,
     p: &DtwSvmParams,
     train: &WindowSet,
     test: &WindowSet,
 ) -> Result<ModelRow, ModelError> {
     let t0 = Instant::now();
-    let step_dim = spec.step_features.len();
     let svm = mlcp_train::dtw_svm::fit(&train.x, &train.y, train.n_features, step_dim, p)?;
     let train_time_s = t0.elapsed().as_secs_f64();
     let t0 = Instant::now();
@@ -88,6 +124,7 @@ fn dtw_svm_row(
             p.band, p.c, r.gamma, r.train_windows, train.len(), r.n_support, r.gram_sample,
             r.min_eigenvalue, r.max_eigenvalue, r.negative_eigenvalues, 100.0 * r.negative_mass, per_s
         ),
+        f1_splits: Vec::new(),
     })
 }
 
@@ -96,14 +133,14 @@ fn dtw_svm_row(
 /// windows (alert: score > 0.5).
 #[cfg(feature = "lstm")]
 fn lstm_row(
-    spec: &FeatureSpec,
+    step_dim: usize,
     p: &LstmParams,
     paths: &[PathMeta],
     train: &WindowSet,
     test: &WindowSet,
 ) -> Result<ModelRow, ModelError> {
     let val = mlcp_train::seq_training::validation_mask(paths, train, p.seed);
-    let net = mlcp_train::lstm::fit(train, &val, spec.step_features.len(), p)?;
+    let net = mlcp_train::lstm::fit(train, &val, step_dim, p)?;
     let t0 = std::time::Instant::now();
     let scores = net.score_rows(&test.x, test.n_features);
     let rate = test.len() as f64 / t0.elapsed().as_secs_f64().max(1e-9);
@@ -120,12 +157,13 @@ fn lstm_row(
             "{}; score > 0.5; inference {rate:.0} windows/s",
             net.describe()
         ),
+        f1_splits: Vec::new(),
     })
 }
 
 #[cfg(not(feature = "lstm"))]
 fn lstm_row(
-    _: &FeatureSpec,
+    _: usize,
     _: &LstmParams,
     _: &[PathMeta],
     _: &WindowSet,
@@ -144,6 +182,10 @@ pub fn compare(
     train: &WindowSet,
     test: &WindowSet,
 ) -> Result<Vec<ModelRow>, ModelError> {
+    let (full_train, full_test) = (train, test);
+    let (train, step_dim) = lineup.learned(spec, train);
+    let (test, _) = lineup.learned(spec, test);
+    let (train, test) = (train.as_ref(), test.as_ref());
     let mut rows = vec![forest_row(
         "Random forest (ours: CART)",
         &lineup.forest,
@@ -180,13 +222,15 @@ pub fn compare(
             "standardised flattened window, C = {}, eps = {} x features",
             lineup.svm.c, lineup.svm.eps_per_feature
         ),
+        f1_splits: Vec::new(),
     });
     if let Some(p) = &lineup.dtw_svm {
-        rows.push(dtw_svm_row(spec, p, train, test)?);
+        rows.push(dtw_svm_row(step_dim, p, train, test)?);
     }
     if let Some(p) = &lineup.lstm {
-        rows.push(lstm_row(spec, p, paths, train, test)?);
+        rows.push(lstm_row(step_dim, p, paths, train, test)?);
     }
+    let (train, test) = (full_train, full_test);
     let t0 = Instant::now();
     let ttc = TtcRule::fit(spec, &train.x, &train.y);
     let ttc_t = t0.elapsed().as_secs_f64();
@@ -199,6 +243,7 @@ pub fn compare(
             "alert when TTC at the window end < {:.1} s (threshold with the best training F1)",
             ttc.threshold_s
         ),
+        f1_splits: Vec::new(),
     });
     let d = lineup.rss.decide(spec, &test.x);
     let r = &lineup.rss;
@@ -210,7 +255,11 @@ pub fn compare(
             "dangerous at the window end; rho {} s, a_accel,max {}, a_brake,min {}, a_brake,max {}, lateral a_accel,max {}, a_brake,min {} m/s2, mu {} m",
             r.rho_s, r.a_accel_max, r.a_brake_min, r.a_brake_max, r.a_lat_accel_max, r.a_lat_brake_min, r.mu_m
         ),
+        f1_splits: Vec::new(),
     });
+    for r in &mut rows {
+        r.f1_splits = vec![r.metrics.f1];
+    }
     Ok(rows)
 }
 
@@ -222,36 +271,76 @@ pub fn train_test(paths: &[PathMeta], set: &WindowSet, seed: u64) -> (WindowSet,
     (train, test)
 }
 
-/// Table I at the set's lead time, plus `model` (when given) scored on the same test windows.
+/// Table I at the set's lead time on `splits` grouped splits (split and learner seeds
+/// `lineup`'s, then one more each), plus `model` (when given) scored on the same test windows:
+/// each row's counts summed over the splits, with each split's F1.
 pub fn table1(
     spec: &FeatureSpec,
     lineup: &Lineup,
     paths: &[PathMeta],
     set: &WindowSet,
     model: Option<(&str, &Mlcp)>,
+    splits: usize,
 ) -> Result<Table1, ModelError> {
-    let (train, test) = train_test(paths, set, lineup.forest.seed);
-    let mut rows = compare(spec, lineup, paths, &train, &test)?;
-    if let Some((name, m)) = model {
-        m.check_spec(spec)?;
-        let scores = m.try_score_batch(&test.x, test.n_features)?;
-        rows.push(ModelRow {
-            model: format!("Model file {name}"),
-            metrics: Metrics::from_scores(&scores, &test.y, m.threshold()),
-            train_time_s: m.card().metrics.train_time_s,
-            note: format!(
-                "its stored threshold {:.3}; trained on {} (may overlap this test split if trained on other data)",
-                m.threshold(),
-                m.card().data.dir
-            ),
-        });
+    let splits = splits.max(1);
+    let mut runs: Vec<Vec<ModelRow>> = Vec::with_capacity(splits);
+    let (mut n_train, mut n_test) = (0, 0);
+    for k in 0..splits {
+        let lineup = lineup.reseeded(k as u64);
+        let (train, test) = train_test(paths, set, lineup.forest.seed);
+        n_train += train.len();
+        n_test += test.len();
+        let mut rows = compare(spec, &lineup, paths, &train, &test)?;
+        if let Some((name, m)) = model {
+            m.check_spec(spec)?;
+            let scores = m.try_score_batch(&test.x, test.n_features)?;
+            let metrics = Metrics::from_scores(&scores, &test.y, m.threshold());
+            rows.push(ModelRow {
+                model: format!("Model file {name}"),
+                f1_splits: vec![metrics.f1],
+                metrics,
+                train_time_s: m.card().metrics.train_time_s,
+                note: format!(
+                    "its stored threshold {:.3}; trained on {} (may overlap this test split if trained on other data)",
+                    m.threshold(),
+                    m.card().data.dir
+                ),
+            });
+        }
+        runs.push(rows);
     }
     Ok(Table1 {
         lead_s: set.lead_s,
-        train_windows: train.len(),
-        test_windows: test.len(),
-        rows,
+        splits,
+        train_windows: (n_train as f64 / splits as f64).round() as usize,
+        test_windows: (n_test as f64 / splits as f64).round() as usize,
+        rows: pool_runs(runs),
     })
+}
+
+/// One row per model of several splits' rows (the same models in the same order): counts
+/// summed, training time averaged, the first split's note.
+fn pool_runs(mut runs: Vec<Vec<ModelRow>>) -> Vec<ModelRow> {
+    if runs.len() == 1 {
+        return runs.pop().unwrap_or_default();
+    }
+    let Some(first) = runs.first() else {
+        return Vec::new();
+    };
+    (0..first.len())
+        .map(|i| {
+            let of: Vec<&ModelRow> = runs.iter().map(|r| &r[i]).collect();
+            let metrics: Vec<Metrics> = of.iter().map(|r| r.metrics.clone()).collect();
+            let times: Vec<f64> = of.iter().map(|r| r.train_time_s).collect();
+            ModelRow {
+                model: of[0].model.clone(),
+                metrics: Metrics::pooled(&metrics),
+                train_time_s: times.iter().sum::<f64>() / times.len() as f64,
+                note: of[0].note.clone(),
+                f1_splits: of.iter().flat_map(|r| r.f1_splits.iter().copied()).collect(),
+            }
+        })
+        .collect()
 }
 
 /// F1 per model at one lead time.
@@ -303,12 +392,15 @@ pub struct HeldOutTypes {
 /// Trains the forest on the core (vanilla/perturbed) windows and tests on the windows of paths
 /// for which `test_type` holds.
 pub fn core_vs(
-    params: &ForestParams,
+    spec: &FeatureSpec,
+    lineup: &Lineup,
     paths: &[PathMeta],
     set: &WindowSet,
     tested_on: &str,
     test_type: impl Fn(&PathMeta) -> bool,
 ) -> Result<HeldOutTypes, ModelError> {
+    let params = &lineup.forest;
+    let (set, _) = lineup.learned(spec, set);
     let train = set.subset(|i| paths[set.path_index[i]].path_type.is_core());
     let test = set.subset(|i| test_type(&paths[set.path_index[i]]));
     if test.is_empty() {

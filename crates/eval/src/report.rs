@@ -27,20 +27,28 @@ pub(crate) fn csv_field(s: &str) -> String {
 
 /// Table I as Markdown.
 pub fn table1_markdown(t: &Table1) -> String {
-    let mut s = format!(
-        "# Table I: classifiers on held-out batches (X = {} s)\n\n{} training windows (train + calibration parts), {} test windows; split grouped by batch_id, stratified by label.\n\n",
-        t.lead_s, t.train_windows, t.test_windows
-    );
-    s.push_str("| classifier | recall | precision | F1 | balanced acc. | ROC-AUC | TP | FP | TN | FN | training time (s) | notes |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut s = if t.splits > 1 {
+        format!(
+            "# Table I: classifiers on held-out batches (X = {} s)\n\n{} grouped splits (by batch_id, stratified by label), on average {} training windows (train + calibration parts) and {} test windows each; counts summed over the splits and rates computed from the sums; ROC-AUC and training time are means; notes are the first split's.\n\n",
+            t.lead_s, t.splits, t.train_windows, t.test_windows
+        )
+    } else {
+        format!(
+            "# Table I: classifiers on held-out batches (X = {} s)\n\n{} training windows (train + calibration parts), {} test windows; split grouped by batch_id, stratified by label.\n\n",
+            t.lead_s, t.train_windows, t.test_windows
+        )
+    };
+    s.push_str("| classifier | recall | precision | F1 | F1 per split: mean [min, max] | balanced acc. | ROC-AUC | TP | FP | TN | FN | training time (s) | notes |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &t.rows {
         let m = &r.metrics;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.model,
             num(m.recall),
             num(m.precision),
             num(m.f1),
+            spread(&r.f1_splits),
             num(m.balanced_accuracy),
             num(m.roc_auc),
             m.tp,
@@ -52,6 +60,20 @@ pub fn table1_markdown(t: &Table1) -> String {
         );
     }
     s
+}
+
+/// `mean [min, max]` of per-split values; the value alone for one split.
+fn spread(v: &[f64]) -> String {
+    match v {
+        [] => "–".into(),
+        [x] => num(*x),
+        _ => {
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            format!("{} [{}, {}]", num(mean), num(lo), num(hi))
+        }
+    }
 }
 
 /// Model rows as CSV (with a leading lead-time column).
@@ -210,6 +232,7 @@ mod tests {
             metrics: Metrics::from_predictions(f1_pred, &y, None),
             train_time_s: f64::NAN,
             note: "a, \"quoted\" note".into(),
+            f1_splits: vec![1.0],
         }
     }
 
@@ -229,14 +252,20 @@ mod tests {
 
     #[test]
     fn tables_render_every_row_and_quote_csv() {
-        let t = Table1 {
+        let mut t = Table1 {
             lead_s: 1.0,
+            splits: 1,
             train_windows: 8,
             test_windows: 4,
             rows: vec![row("RF", &[true, false, true, false])],
         };
         let md = table1_markdown(&t);
-        assert!(md.contains("| RF | 1.000 | 1.000 | 1.000 |"), "{md}");
+        assert!(md.contains("| RF | 1.000 | 1.000 | 1.000 | 1.000 |"), "{md}");
+        t.splits = 3;
+        t.rows[0].f1_splits = vec![0.9, 1.0, 0.95];
+        let md = table1_markdown(&t);
+        assert!(md.contains("3 grouped splits"), "{md}");
+        assert!(md.contains("| 1.000 | 0.950 [0.900, 1.000] |"), "{md}");
         assert!(
             md.contains("| – |"),
             "NaN training time shows as a dash: {md}"

@@ -33,6 +33,13 @@ impl Metrics {
                 (false, true) => m.fn_ += 1,
             }
         }
+        m.roc_auc = scores.map_or(f64::NAN, |s| roc_auc(s, y));
+        m.with_rates()
+    }
+
+    /// The same counts with the rates recomputed from them.
+    fn with_rates(mut self) -> Metrics {
+        let m = &mut self;
         let div = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f64 / b as f64 };
         m.recall = div(m.tp, m.tp + m.fn_);
         m.precision = div(m.tp, m.tp + m.fp);
@@ -43,8 +50,25 @@ impl Metrics {
             0.0
         };
         m.balanced_accuracy = 0.5 * (m.recall + m.specificity);
-        m.roc_auc = scores.map_or(f64::NAN, |s| roc_auc(s, y));
-        m
+        self
+    }
+
+    /// Metrics of several test splits together: the counts summed and the rates computed from
+    /// the sums; the ROC-AUC is the mean of the splits' (NaN if any is NaN).
+    pub fn pooled(runs: &[Metrics]) -> Metrics {
+        let mut m = Metrics::default();
+        for r in runs {
+            m.tp += r.tp;
+            m.fp += r.fp;
+            m.tn += r.tn;
+            m.fn_ += r.fn_;
+        }
+        m.roc_auc = if runs.is_empty() {
+            f64::NAN
+        } else {
+            runs.iter().map(|r| r.roc_auc).sum::<f64>() / runs.len() as f64
+        };
+        m.with_rates()
     }
 
     /// Metrics of thresholded scores: alert when `score > threshold`.
@@ -109,6 +133,19 @@ pub fn conformal_threshold(neg_scores: &[f64], alpha: f64) -> Option<f64> {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn pooled_splits_sum_counts() {
+        let a = Metrics::from_predictions(&[true, false, true], &[1, 1, 0], Some(&[0.9, 0.2, 0.8]));
+        let b = Metrics::from_predictions(&[true, true], &[1, 0], Some(&[0.9, 0.1]));
+        let p = Metrics::pooled(&[a.clone(), b.clone()]);
+        assert_eq!((p.tp, p.fp, p.tn, p.fn_), (2, 2, 0, 1));
+        assert!((p.recall - 2.0 / 3.0).abs() < 1e-12);
+        assert!((p.precision - 0.5).abs() < 1e-12);
+        assert!((p.f1 - 2.0 * (2.0 / 3.0) * 0.5 / (2.0 / 3.0 + 0.5)).abs() < 1e-12);
+        assert!((p.roc_auc - 0.5 * (a.roc_auc + b.roc_auc)).abs() < 1e-12);
+        assert!(Metrics::pooled(&[]).roc_auc.is_nan());
+    }
 
     #[test]
     fn confusion_and_scores() {

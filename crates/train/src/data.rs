@@ -241,6 +241,28 @@ impl WindowSet {
         }
     }
 
+    /// The set with only per-step features `columns` (indices into the step's `step_len`
+    /// features, in that order) at every step.
+    pub fn select_steps(&self, columns: &[usize], step_len: usize) -> WindowSet {
+        let steps = self.n_features.checked_div(step_len).unwrap_or(0);
+        let n_features = steps * columns.len();
+        let mut x = Vec::with_capacity(self.len() * n_features);
+        for row in self.x.chunks_exact(self.n_features.max(1)) {
+            for step in row.chunks_exact(step_len.max(1)) {
+                x.extend(columns.iter().map(|&j| step[j]));
+            }
+        }
+        WindowSet {
+            lead_s: self.lead_s,
+            n_features,
+            x,
+            y: self.y.clone(),
+            path_index: self.path_index.clone(),
+            skipped: self.skipped,
+            late_avoider: self.late_avoider.clone(),
+        }
+    }
+
     /// Appends the rows of `other` (the same features).
     pub fn append(&mut self, other: &WindowSet) {
         debug_assert_eq!(self.n_features, other.n_features);
@@ -738,6 +760,21 @@ mod tests {
         set.ablate(&[], 3);
         set.ablate(&[0, 2], 3);
         assert!(set.x.iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn select_steps_keeps_the_named_columns_of_every_step_in_order() {
+        let set = WindowSet {
+            n_features: 6,
+            x: (1..=12).map(f64::from).collect(),
+            y: vec![0, 1],
+            path_index: vec![3, 4],
+            ..Default::default()
+        };
+        let s = set.select_steps(&[2, 0], 3);
+        assert_eq!(s.n_features, 4);
+        assert_eq!(s.x, [3., 1., 6., 4., 9., 7., 12., 10.].to_vec());
+        assert_eq!((s.y, s.path_index), (vec![0, 1], vec![3, 4]));
     }
 
     /// 10 Hz over 0–10 s: the ego at 20 m/s behind a car 4.6 m long, both 1.9 m wide; the
