@@ -45,9 +45,10 @@ pub enum Experiment {
 /// Arguments of `mlcp-audit eval`.
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
-    /// Directory of generated data (paths.parquet + frames/); every experiment but `transfer`.
+    /// Directory of generated data (paths.parquet + frames/); every experiment but `transfer`
+    /// and `real-traffic`. `table1` takes it more than once and pools the sets' splits.
     #[arg(long, value_name = "DIR")]
-    pub data: Option<PathBuf>,
+    pub data: Vec<PathBuf>,
     /// A trained model to score on Table I's test split beside the freshly fitted models; for
     /// `transfer`, the model to score (default: the bundled one).
     #[arg(long, value_name = "FILE")]
@@ -149,6 +150,11 @@ pub struct EvalArgs {
     /// default all. The TTC and RSS rules read the full window.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub learned_features: Option<Vec<String>>,
+    /// Our forest alerts above the vote share with the best F1 on a batch-grouped quarter of
+    /// the training windows (fitted on the rest first, then refitted on all), not above one
+    /// half.
+    #[arg(long)]
+    pub tuned_vote: bool,
 }
 
 /// Indices of `names` among the spec's step features; an unknown name is an error listing
@@ -180,17 +186,8 @@ fn write(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
     Ok(p)
 }
 
-pub fn run(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
-    if args.experiment == Experiment::Transfer {
-        return run_transfer(ctx, args);
-    }
-    if args.experiment == Experiment::RealTraffic {
-        return run_real_traffic(ctx, args);
-    }
-    let data = args
-        .data
-        .as_deref()
-        .context("--data DIR is required for this experiment")?;
+/// The feature spec, the models to fit and the model file to score, from the flags.
+fn setup(args: &EvalArgs) -> anyhow::Result<(FeatureSpec, Lineup, Option<Mlcp>)> {
     let spec = FeatureSpec::new(args.lead, 2.0, 0.2);
     let forest = ForestParams {
         n_trees: args.trees,
@@ -227,10 +224,74 @@ pub fn run(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
             .as_deref()
             .map(|n| step_columns(&spec, n))
             .transpose()?,
+        tuned_vote: args.tuned_vote,
     };
     if args.splits == 0 {
         anyhow::bail!("--splits must be at least 1");
     }
+    Ok((spec, lineup, model))
+}
+
+/// Table I on each `--data` set, pooled.
+fn run_table1_sets(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
+    let (spec, lineup, model) = setup(args)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let name = args
+        .model
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let mut tables = Vec::with_capacity(args.data.len());
+    for data in &args.data {
+        let paths = read_paths(data)?;
+        let pb = ctx.progress(paths.len() as u64, "windows");
+        let tick = || pb.inc(1);
+        let mut sets = build_windows(data, &paths, &spec, &[args.lead], &tick)?;
+        pb.finish_and_clear();
+        let set = sets.swap_remove(0);
+        ctx.note(format!(
+            "{}: {} paths, {} windows at X = {} s ({} skipped); Table I on {} splits",
+            data.display(),
+            paths.len(),
+            set.len(),
+            args.lead,
+            set.skipped,
+            args.splits
+        ));
+        tables.push(table1(
+            &spec,
+            &lineup,
+            &paths,
+            &set,
+            model.as_ref().map(|m| (name.as_str(), m)),
+            args.splits,
+        )?);
+    }
+    let t = mlcp_eval::experiments::pool_tables(tables).context("no data sets")?;
+    let md = report::table1_markdown(&t);
+    write(&args.out, "table1.md", &md)?;
+    let rows: Vec<(f64, &_)> = t.rows.iter().map(|r| (t.lead_s, r)).collect();
+    write(&args.out, "table1.csv", &report::rows_csv(&rows))?;
+    print!("{md}");
+    ctx.note(format!("reports in {}", args.out.display()));
+    Ok(Outcome::CLEAN)
+}
+
+pub fn run(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
+    if args.experiment == Experiment::Transfer {
+        return run_transfer(ctx, args);
+    }
+    if args.experiment == Experiment::RealTraffic {
+        return run_real_traffic(ctx, args);
+    }
+    let data = match args.data.as_slice() {
+        [] => anyhow::bail!("--data DIR is required for this experiment"),
+        [one] => one.as_path(),
+        [..] if args.experiment == Experiment::Table1 => return run_table1_sets(ctx, args),
+        [..] => anyhow::bail!("--data more than once is for `--experiment table1` only"),
+    };
+    let (spec, lineup, model) = setup(args)?;
     let paths = read_paths(data)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;

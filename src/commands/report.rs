@@ -148,7 +148,8 @@ pub fn run(ctx: &Ctx, args: &ReportArgs) -> anyhow::Result<Outcome> {
         }
     };
     if formats.html || formats.md || formats.json {
-        for note in pre_crash_records(&mut report, &out)? {
+        let draw = formats.html || formats.md;
+        for note in pre_crash_records(&mut report, &set.scans, &out, draw)? {
             report.notices.push(mlcp_report::metrics::Notice {
                 kind: "pre_crash_record".into(),
                 message: note,
@@ -194,18 +195,61 @@ pub fn run(ctx: &Ctx, args: &ReportArgs) -> anyhow::Result<Outcome> {
 /// `mlcp-audit query LOG --event N` does), the record's plot written to `out/plots/`
 /// (`event_NN_precrash.png|svg`). A log that can no longer be read, or whose collision is not
 /// found again, gives a note naming it; the rest go on.
-fn pre_crash_records(report: &mut mlcp_report::Report, out: &Path) -> anyhow::Result<Vec<String>> {
-    let todo: Vec<usize> = (0..report.worst_events.len())
-        .filter(|&k| report.worst_events[k].kind == "collision")
-        .collect();
-    if todo.is_empty() {
+fn pre_crash_records(
+    report: &mut mlcp_report::Report,
+    scans: &[mlcp_report::load::ScanInfo],
+    out: &Path,
+    draw: bool,
+) -> anyhow::Result<Vec<String>> {
+    // The worst collisions grouped by the log (and ego) they are read from: each log once.
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for k in (0..report.worst_events.len()).filter(|&k| report.worst_events[k].kind == "collision")
+    {
+        let e = &report.worst_events[k];
+        let key = (e.scan, e.log.as_str(), e.ego_id);
+        match groups.iter_mut().find(|g| {
+            let f = &report.worst_events[g[0]];
+            (f.scan, f.log.as_str(), f.ego_id) == key
+        }) {
+            Some(g) => g.push(k),
+            None => groups.push(vec![k]),
+        }
+    }
+    if groups.is_empty() {
         return Ok(Vec::new());
     }
     let plots = out.join("plots");
-    std::fs::create_dir_all(&plots).with_context(|| format!("creating {}", plots.display()))?;
-    let made: Vec<(usize, Result<mlcp_report::severity::EventRecord, String>)> = todo
+    if draw {
+        std::fs::create_dir_all(&plots)
+            .with_context(|| format!("creating {}", plots.display()))?;
+    }
+    let plots = draw.then_some(plots.as_path());
+    let events = &report.worst_events;
+    let made: Vec<(usize, Result<mlcp_report::severity::EventRecord, String>)> = groups
         .par_iter()
-        .map(|&k| (k, pre_crash_record(&report.worst_events[k], &plots)))
+        .flat_map_iter(|g| {
+            let first = &events[g[0]];
+            let read = ScanReading::of(scans.get(first.scan)).and_then(|how| {
+                let opts = mlcp_ingest::ReadOptions {
+                    ego_id: Some(first.ego_id),
+                    ..mlcp_ingest::ReadOptions::default()
+                };
+                // The path as the scan was given it (relative ones from the folder `report`
+                // runs in).
+                mlcp_storage::input::read_location(&first.log, &opts)
+                    .map(|log| (how, log))
+                    .map_err(|err| err.to_string())
+            });
+            g.iter()
+                .map(|&k| {
+                    let r = match &read {
+                        Ok((how, log)) => pre_crash_record(&events[k], &log.frame, how, plots),
+                        Err(m) => Err(m.clone()),
+                    };
+                    (k, r)
+                })
+                .collect::<Vec<_>>()
+        })
         .collect();
     let mut notes = Vec::new();
     for (k, r) in made {
@@ -221,19 +265,47 @@ fn pre_crash_records(report: &mut mlcp_report::Report, out: &Path) -> anyhow::Re
     Ok(notes)
 }
 
-/// One collision's record ([`pre_crash_records`]).
+/// The settings a scan recorded in its summary.json that decide which collisions a log shows:
+/// track conditioning, contact versus collision, the fault rules (lane width).
+struct ScanReading {
+    conditioning: mlcp_features::condition::ConditionConfig,
+    contact: mlcp_scan::contact::ContactConfig,
+    fault: mlcp_fault::FaultConfig,
+}
+
+impl ScanReading {
+    /// The scan's own settings; the defaults where its summary.json has none (scans written
+    /// before they were recorded); an error when they cannot be read.
+    fn of(scan: Option<&mlcp_report::load::ScanInfo>) -> Result<ScanReading, String> {
+        fn field<T: serde::de::DeserializeOwned + Default>(
+            v: Option<&serde_json::Value>,
+            what: &str,
+        ) -> Result<T, String> {
+            match v {
+                None | Some(serde_json::Value::Null) => Ok(T::default()),
+                Some(v) => serde_json::from_value(v.clone())
+                    .map_err(|e| format!("the scan's summary.json has unusable {what}: {e}")),
+            }
+        }
+        let settings = scan.map(|s| &s.settings);
+        Ok(ScanReading {
+            conditioning: field(settings.and_then(|v| v.get("conditioning")), "settings.conditioning")?,
+            contact: field(settings.and_then(|v| v.get("contact")), "settings.contact")?,
+            fault: field(scan.map(|s| &s.fault_config), "fault_config")?,
+        })
+    }
+}
+
+/// One collision's record ([`pre_crash_records`]) from its log's `frame`, read and conditioned
+/// with the scan's settings `how`; its plot drawn into `plots` when given.
 fn pre_crash_record(
     e: &mlcp_report::severity::WorstEvent,
-    plots: &Path,
+    frame: &mlcp_frame::TrajectoryFrame,
+    how: &ScanReading,
+    plots: Option<&Path>,
 ) -> Result<mlcp_report::severity::EventRecord, String> {
     use mlcp_query::{query, QuerySettings, Selection};
-    let opts = mlcp_ingest::ReadOptions {
-        ego_id: Some(e.ego_id),
-        ..mlcp_ingest::ReadOptions::default()
-    };
-    // The path as the scan was given it (relative ones from the folder `report` runs in).
-    let log = mlcp_storage::input::read_location(&e.log, &opts).map_err(|err| err.to_string())?;
-    let (t0, t1) = log.frame.time_range();
+    let (t0, t1) = frame.time_range();
     if e.start_t < t0 || e.start_t > t1 {
         return Err(format!(
             "the log now runs from {t0:.2} s to {t1:.2} s, not to the collision at {:.2} s \
@@ -241,12 +313,14 @@ fn pre_crash_record(
             e.start_t
         ));
     }
-    let mut s = QuerySettings::new(Selection::At(e.start_t), mlcp_fault::FaultConfig::default());
+    let mut s = QuerySettings::new(Selection::At(e.start_t), how.fault.clone());
+    s.scan.conditioning = how.conditioning;
+    s.scan.contact = how.contact;
     s.ego = Some(e.ego_id);
     s.actor = Some(e.other_id);
     s.counterfactuals = false;
     // The record needs the collision, not the alerts: any scorer finds the same contacts.
-    let q = query(&log.frame, &e.log, &mlcp_scan::TtcRule::default(), &s)
+    let q = query(frame, &e.log, &mlcp_scan::TtcRule::default(), &s)
         .map_err(|err| err.to_string())?;
     let rec = q
         .pre_crash
@@ -262,9 +336,12 @@ fn pre_crash_record(
         e.log, e.ego_id, e.other_id, rec.record_s, rec.impact_t
     );
     let stem = format!("event_{:02}_precrash", e.rank);
-    for ext in ["png", "svg"] {
-        mlcp_query::plot::write_pre_crash_plot(&rec, &title, &plots.join(format!("{stem}.{ext}")))
-            .map_err(|err| err.to_string())?;
+    if let Some(plots) = plots {
+        for ext in ["png", "svg"] {
+            let path = plots.join(format!("{stem}.{ext}"));
+            mlcp_query::plot::write_pre_crash_plot(&rec, &title, &path)
+                .map_err(|err| err.to_string())?;
+        }
     }
     let (columns, rows) = mlcp_query::precrash::pre_crash_table(&rec, e.ego_id);
     Ok(mlcp_report::severity::EventRecord {
@@ -272,7 +349,7 @@ fn pre_crash_record(
         legend: mlcp_query::precrash::PRE_CRASH_TABLE_KEY.to_string(),
         columns,
         rows,
-        plot: Some(format!("plots/{stem}.png")),
+        plot: plots.map(|_| format!("plots/{stem}.png")),
         data: serde_json::to_value(&rec).map_err(|err| err.to_string())?,
     })
 }

@@ -611,11 +611,28 @@ pub fn run(ctx: &Ctx, args: &ScanArgs) -> anyhow::Result<Outcome> {
         out.upload_dir(&dir)?;
     }
     print!("{}", render_table(&events, &rows, 20));
+    warn_failed(&rows);
     ctx.note(format!("reports in {}", out.display()));
     Ok(Outcome {
         findings: !events.is_empty(),
         input_errors: rows.iter().any(|r| r.status == "error"),
     })
+}
+
+/// Names, on the console, the logs that could not be scanned and why (the first 20; all of
+/// them are in logs.csv).
+pub(super) fn warn_failed(rows: &[LogRow]) {
+    const SHOWN: usize = 20;
+    let failed: Vec<&LogRow> = rows.iter().filter(|r| r.status == "error").collect();
+    for r in failed.iter().take(SHOWN) {
+        log::warn!("{}: not scanned: {}", r.log, r.error);
+    }
+    if failed.len() > SHOWN {
+        log::warn!(
+            "... and {} more logs not scanned (logs.csv lists every one with its error)",
+            failed.len() - SHOWN
+        );
+    }
 }
 
 /// How the run went, for the summary.

@@ -348,6 +348,36 @@ fn worst_collisions_carry_their_pre_crash_record() {
             );
         }
     }
+    // JSON alone: the records without their plots.
+    report_ok(
+        &w,
+        &[scan.to_str().unwrap(), "--format", "json", "--out", "rep-json"],
+    );
+    let rj = json(&w.path("rep-json/report.json"));
+    let with_record: Vec<_> = rj["worst_events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e.get("pre_crash").is_some())
+        .collect();
+    assert_eq!(with_record.len(), collisions.len());
+    assert!(with_record.iter().all(|e| e["pre_crash"]["plot"].is_null()));
+    assert!(!w.path("rep-json/plots").exists());
+    // The records are read with the scan's own settings (summary.json): settings it cannot
+    // use are a note naming them, not a record made with other settings.
+    let summary_path = scan.join("summary.json");
+    let original = std::fs::read_to_string(&summary_path).unwrap();
+    let mut summary: serde_json::Value = serde_json::from_str(&original).unwrap();
+    summary["settings"]["conditioning"]["no_such_setting"] = serde_json::json!(1);
+    std::fs::write(&summary_path, summary.to_string()).unwrap();
+    let o = w.run(&["report", scan.to_str().unwrap(), "--out", "rep-bad"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unusable settings.conditioning"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(&summary_path, original).unwrap();
     // The logs moved away after the scan: the report is written without the records, and
     // says why for each.
     std::fs::rename(w.path("logs"), w.path("logs-moved")).unwrap();

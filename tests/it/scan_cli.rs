@@ -85,6 +85,16 @@ fn directory_with_a_corrupt_log_scans_the_rest_and_exits_4() {
     let bad = line("c_corrupt.csv");
     assert!(bad.contains(",error,") && bad.len() > 40, "{bad}");
     assert!(line("notes.txt").contains(",skipped,"), "{logs}");
+    // Without -q the console names the log that was not scanned, and why.
+    let o = w.run(&["scan", "logs", "--ttc", "2.5", "--out", "out2"]);
+    assert_eq!(o.status.code(), Some(4));
+    let err = stderr(&o);
+    let said = err
+        .lines()
+        .find(|l| l.contains("c_corrupt.csv: not scanned: "))
+        .unwrap_or_else(|| panic!("no line names the corrupt log: {err}"));
+    assert!(said.len() > 60, "the reason is given: {said}");
+    assert!(!err.contains("a_cut_in.csv: not scanned"), "{err}");
     let events = read(&w, "out/events.csv");
     let header = events.lines().next().unwrap();
     for col in [

@@ -7,7 +7,7 @@ use mlcp_model::dtw_svm::DtwSvmParams;
 use mlcp_model::lstm_net::LstmParams;
 use mlcp_model::{Backend, ForestParams, Metrics, Mlcp, ModelError};
 use mlcp_train::baselines::{RssParams, SvmModel, SvmParams, TtcRule};
-use mlcp_train::data::{PathMeta, WindowSet};
+use mlcp_train::data::{PathMeta, PathType, WindowSet};
 use mlcp_train::split::Part;
 use mlcp_train::training::{split_windows, timed_fit, DEFAULT_FRACTIONS};
 use serde::Serialize;
@@ -24,6 +24,35 @@ pub struct ModelRow {
     pub note: String,
     /// F1 on each test split (one entry for a single split).
     pub f1_splits: Vec<f64>,
+    /// Test windows and misclassified ones per path type (our forest's row only; empty
+    /// elsewhere).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub by_path_type: Vec<TypeErrors>,
+}
+
+/// How one path type's test windows fared.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TypeErrors {
+    pub path_type: String,
+    pub windows: usize,
+    pub misclassified: usize,
+}
+
+/// [`TypeErrors`] of alerts `pred` on `test` windows, in [`PathType`] order.
+fn type_errors(paths: &[PathMeta], test: &WindowSet, pred: &[bool]) -> Vec<TypeErrors> {
+    let mut by: std::collections::BTreeMap<PathType, (usize, usize)> = Default::default();
+    for (i, &p) in pred.iter().enumerate() {
+        let e = by.entry(paths[test.path_index[i]].path_type).or_default();
+        e.0 += 1;
+        e.1 += usize::from(p != (test.y[i] == 1));
+    }
+    by.into_iter()
+        .map(|(t, (windows, misclassified))| TypeErrors {
+            path_type: t.as_str().into(),
+            windows,
+            misclassified,
+        })
+        .collect()
 }
 
 /// Table I: every model on the same grouped test split, or on each of several (the counts
@@ -31,7 +60,9 @@ pub struct ModelRow {
 #[derive(Clone, Debug, Serialize)]
 pub struct Table1 {
     pub lead_s: f64,
-    /// Grouped splits scored (split seeds `seed`, `seed + 1`, ...).
+    /// Generated data sets pooled ([`pool_tables`]); 1 for one.
+    pub sets: usize,
+    /// Grouped splits scored, over all sets (split seeds `seed`, `seed + 1`, ... per set).
     pub splits: usize,
     /// Training windows per split (mean over the splits).
     pub train_windows: usize,
@@ -56,6 +87,24 @@ pub struct Lineup {
     /// spec's step features; `None`: all of them. The TTC and RSS rules always read the full
     /// window.
     pub learned_features: Option<Vec<usize>>,
+    /// Our forest alerts above a vote share chosen for the best F1 on a batch-grouped quarter of
+    /// the training windows (fitted on the other three quarters first), not above one half.
+    pub tuned_vote: bool,
+}
+
+/// The vote share (0.05, 0.06, …, 0.95) above which `scores` alert with the best F1 against
+/// `y`; ties go to the share nearest one half.
+pub fn best_f1_share(scores: &[f64], y: &[u8]) -> f64 {
+    let mut best: (f64, f64) = (f64::NEG_INFINITY, 0.5);
+    for k in 5..=95 {
+        let thr = f64::from(k) / 100.0;
+        let f1 = Metrics::from_scores(scores, y, thr).f1;
+        let nearer = (thr - 0.5).abs() < (best.1 - 0.5).abs();
+        if f1 > best.0 + 1e-12 || ((f1 - best.0).abs() <= 1e-12 && nearer) {
+            best = (f1, thr);
+        }
+    }
+    best.1
 }
 
 impl Lineup {
@@ -85,20 +134,39 @@ impl Lineup {
 fn forest_row(
     name: &str,
     p: &ForestParams,
+    (paths, tuned): (&[PathMeta], bool),
     train: &WindowSet,
     test: &WindowSet,
 ) -> Result<ModelRow, ModelError> {
-    let (forest, t) = timed_fit(train, p)?;
+    let t0 = Instant::now();
+    let share = match tuned {
+        true => {
+            let parts = split_windows(paths, train, [0.75, 0.25, 0.0], p.seed);
+            let fit_part = train.subset(|i| parts[i] == Part::Train);
+            let tune_part = train.subset(|i| parts[i] != Part::Train);
+            let (forest, _) = timed_fit(&fit_part, p)?;
+            Some(best_f1_share(&forest.score_rows(&tune_part.x), &tune_part.y))
+        }
+        false => None,
+    };
+    let (forest, _) = timed_fit(train, p)?;
+    let t = t0.elapsed().as_secs_f64();
     let scores = forest.score_rows(&test.x);
+    let vote = match share {
+        Some(v) => format!(
+            "alert above a vote share of {v:.2} (best F1 on a grouped quarter of the training windows)"
+        ),
+        None => "majority vote".into(),
+    };
+    let thr = share.unwrap_or(0.5);
+    let pred: Vec<bool> = scores.iter().map(|&v| v > thr).collect();
     Ok(ModelRow {
         model: name.into(),
-        metrics: Metrics::from_scores(&scores, &test.y, 0.5),
+        metrics: Metrics::from_predictions(&pred, &test.y, Some(&scores)),
         train_time_s: t,
-        note: format!(
-            "{} trees, max depth {}, majority vote",
-            p.n_trees, p.max_depth
-        ),
+        note: format!("{} trees, max depth {}, {vote}", p.n_trees, p.max_depth),
         f1_splits: Vec::new(),
+        by_path_type: type_errors(paths, test, &pred),
     })
 }
 
@@ -125,6 +193,7 @@ fn dtw_svm_row(
             r.min_eigenvalue, r.max_eigenvalue, r.negative_eigenvalues, 100.0 * r.negative_mass, per_s
         ),
         f1_splits: Vec::new(),
+        by_path_type: Vec::new(),
     })
 }
 
@@ -158,6 +227,7 @@ fn lstm_row(
             net.describe()
         ),
         f1_splits: Vec::new(),
+        by_path_type: Vec::new(),
     })
 }
 
@@ -189,6 +259,7 @@ pub fn compare(
     let mut rows = vec![forest_row(
         "Random forest (ours: CART)",
         &lineup.forest,
+        (paths, lineup.tuned_vote),
         train,
         test,
     )?];
@@ -201,7 +272,8 @@ pub fn compare(
                 backend: b,
                 ..lineup.forest.clone()
             };
-            let mut row = forest_row(name, &p, train, test)?;
+            let mut row = forest_row(name, &p, (paths, false), train, test)?;
+            row.by_path_type.clear();
             row.note = format!(
                 "{}; {:.0}% of features per tree",
                 row.note,
@@ -223,6 +295,7 @@ pub fn compare(
             lineup.svm.c, lineup.svm.eps_per_feature
         ),
         f1_splits: Vec::new(),
+        by_path_type: Vec::new(),
     });
     if let Some(p) = &lineup.dtw_svm {
         rows.push(dtw_svm_row(step_dim, p, train, test)?);
@@ -244,6 +317,7 @@ pub fn compare(
             ttc.threshold_s
         ),
         f1_splits: Vec::new(),
+        by_path_type: Vec::new(),
     });
     let d = lineup.rss.decide(spec, &test.x);
     let r = &lineup.rss;
@@ -256,6 +330,7 @@ pub fn compare(
             r.rho_s, r.a_accel_max, r.a_brake_min, r.a_brake_max, r.a_lat_accel_max, r.a_lat_brake_min, r.mu_m
         ),
         f1_splits: Vec::new(),
+        by_path_type: Vec::new(),
     });
     for r in &mut rows {
         r.f1_splits = vec![r.metrics.f1];
@@ -298,6 +373,7 @@ pub fn table1(
             rows.push(ModelRow {
                 model: format!("Model file {name}"),
                 f1_splits: vec![metrics.f1],
+                by_path_type: Vec::new(),
                 metrics,
                 train_time_s: m.card().metrics.train_time_s,
                 note: format!(
@@ -311,11 +387,51 @@ pub fn table1(
     }
     Ok(Table1 {
         lead_s: set.lead_s,
+        sets: 1,
         splits,
         train_windows: (n_train as f64 / splits as f64).round() as usize,
         test_windows: (n_test as f64 / splits as f64).round() as usize,
         rows: pool_runs(runs),
     })
+}
+
+/// Table I of several generated data sets (the same lineup on each) as one: every split's
+/// counts summed, windows per split averaged.
+pub fn pool_tables(tables: Vec<Table1>) -> Option<Table1> {
+    let first = tables.first()?;
+    let lead_s = first.lead_s;
+    let splits: usize = tables.iter().map(|t| t.splits).sum();
+    let mean = |f: fn(&Table1) -> usize| {
+        let w: usize = tables.iter().map(|t| f(t) * t.splits).sum();
+        (w as f64 / splits.max(1) as f64).round() as usize
+    };
+    let (train_windows, test_windows) = (mean(|t| t.train_windows), mean(|t| t.test_windows));
+    let sets = tables.iter().map(|t| t.sets).sum();
+    Some(Table1 {
+        lead_s,
+        sets,
+        splits,
+        train_windows,
+        test_windows,
+        rows: pool_runs(tables.into_iter().map(|t| t.rows).collect()),
+    })
+}
+
+/// Per-type counts of several splits summed, in [`PathType`] order of first appearance.
+fn pool_types<'a>(runs: impl Iterator<Item = &'a [TypeErrors]>) -> Vec<TypeErrors> {
+    let mut out: Vec<TypeErrors> = Vec::new();
+    for run in runs {
+        for e in run {
+            match out.iter_mut().find(|o| o.path_type == e.path_type) {
+                Some(o) => {
+                    o.windows += e.windows;
+                    o.misclassified += e.misclassified;
+                }
+                None => out.push(e.clone()),
+            }
+        }
+    }
+    out
 }
 
 /// One row per model of several splits' rows (the same models in the same order): counts
@@ -338,6 +454,7 @@ fn pool_runs(mut runs: Vec<Vec<ModelRow>>) -> Vec<ModelRow> {
                 train_time_s: times.iter().sum::<f64>() / times.len() as f64,
                 note: of[0].note.clone(),
                 f1_splits: of.iter().flat_map(|r| r.f1_splits.iter().copied()).collect(),
+                by_path_type: pool_types(of.iter().map(|r| r.by_path_type.as_slice())),
             }
         })
         .collect()
@@ -420,4 +537,49 @@ pub fn core_vs(
         metrics,
         train_time_s: t,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn best_share_separates_the_classes_and_prefers_one_half_on_ties() {
+        // Positives vote 0.3 and 0.4, negatives 0.1 and 0.2: any share in [0.2, 0.3) is perfect;
+        // 0.29 is the perfect one nearest one half.
+        let s = best_f1_share(&[0.3, 0.4, 0.1, 0.2], &[1, 1, 0, 0]);
+        assert!((s - 0.29).abs() < 1e-12, "{s}");
+        // Cleanly separated at one half: one half itself.
+        let s = best_f1_share(&[0.9, 0.8, 0.1, 0.2], &[1, 1, 0, 0]);
+        assert!((s - 0.5).abs() < 1e-12, "{s}");
+    }
+
+    #[test]
+    fn pooled_rows_sum_the_splits() {
+        let row = |pred: &[bool]| ModelRow {
+            model: "RF".into(),
+            metrics: Metrics::from_predictions(pred, &[1, 0], None),
+            train_time_s: 1.0,
+            note: String::new(),
+            f1_splits: vec![Metrics::from_predictions(pred, &[1, 0], None).f1],
+            by_path_type: vec![TypeErrors {
+                path_type: "vanilla".into(),
+                windows: 2,
+                misclassified: usize::from(pred[1]),
+            }],
+        };
+        let rows = pool_runs(vec![vec![row(&[true, false])], vec![row(&[true, true])]]);
+        assert_eq!(rows.len(), 1);
+        let m = &rows[0].metrics;
+        assert_eq!((m.tp, m.fp, m.tn, m.fn_), (2, 1, 1, 0));
+        assert_eq!(rows[0].f1_splits.len(), 2);
+        assert_eq!(
+            rows[0].by_path_type,
+            [TypeErrors {
+                path_type: "vanilla".into(),
+                windows: 4,
+                misclassified: 1
+            }]
+        );
+    }
 }

@@ -28,8 +28,13 @@ pub(crate) fn csv_field(s: &str) -> String {
 /// Table I as Markdown.
 pub fn table1_markdown(t: &Table1) -> String {
     let mut s = if t.splits > 1 {
+        let sets = if t.sets > 1 {
+            format!(" over {} generated data sets", t.sets)
+        } else {
+            String::new()
+        };
         format!(
-            "# Table I: classifiers on held-out batches (X = {} s)\n\n{} grouped splits (by batch_id, stratified by label), on average {} training windows (train + calibration parts) and {} test windows each; counts summed over the splits and rates computed from the sums; ROC-AUC and training time are means; notes are the first split's.\n\n",
+            "# Table I: classifiers on held-out batches (X = {} s)\n\n{} grouped splits{sets} (by batch_id, stratified by label), on average {} training windows (train + calibration parts) and {} test windows each; counts summed over the splits and rates computed from the sums; ROC-AUC and training time are means; notes are the first split's.\n\n",
             t.lead_s, t.splits, t.train_windows, t.test_windows
         )
     } else {
@@ -58,6 +63,23 @@ pub fn table1_markdown(t: &Table1) -> String {
             num(r.train_time_s),
             r.note
         );
+    }
+    for r in t.rows.iter().filter(|r| !r.by_path_type.is_empty()) {
+        let _ = write!(
+            s,
+            "\n{}: misclassified test windows by path type\n\n| path type | test windows | misclassified | share |\n|---|---|---|---|\n",
+            r.model
+        );
+        for e in &r.by_path_type {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} |",
+                e.path_type,
+                e.windows,
+                e.misclassified,
+                num(e.misclassified as f64 / e.windows.max(1) as f64)
+            );
+        }
     }
     s
 }
@@ -233,6 +255,7 @@ mod tests {
             train_time_s: f64::NAN,
             note: "a, \"quoted\" note".into(),
             f1_splits: vec![1.0],
+            by_path_type: Vec::new(),
         }
     }
 
@@ -254,6 +277,7 @@ mod tests {
     fn tables_render_every_row_and_quote_csv() {
         let mut t = Table1 {
             lead_s: 1.0,
+            sets: 1,
             splits: 1,
             train_windows: 8,
             test_windows: 4,

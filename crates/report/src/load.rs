@@ -24,6 +24,12 @@ pub struct ScanInfo {
     pub model_sha256: String,
     pub threshold: Option<f64>,
     pub has_traces: bool,
+    /// The scan's `settings` and `fault_config` as summary.json records them (`Null` when it
+    /// has none): what reading a log again needs to find the same collisions.
+    #[serde(skip)]
+    pub settings: serde_json::Value,
+    #[serde(skip)]
+    pub fault_config: serde_json::Value,
 }
 
 impl ScanInfo {
@@ -265,6 +271,8 @@ fn read_summary(dir: &Path, has_traces: bool) -> Result<ScanInfo, ReportError> {
         model_sha256: s("/model_sha256"),
         threshold: v.pointer("/threshold").and_then(|x| x.as_f64()),
         has_traces,
+        settings: v.pointer("/settings").cloned().unwrap_or_default(),
+        fault_config: v.pointer("/fault_config").cloned().unwrap_or_default(),
     })
 }
 

@@ -14,6 +14,8 @@ fn scan(dir: &str, sha: &str) -> ScanInfo {
         model_sha256: String::new(),
         threshold: Some(0.86),
         has_traces: true,
+        settings: serde_json::Value::Null,
+        fault_config: serde_json::Value::Null,
     }
 }
 

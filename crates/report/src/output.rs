@@ -221,9 +221,18 @@ pub fn write_report(
     } else {
         (Images::default(), Vec::new())
     };
-    written
-        .files
-        .extend(plots.iter().map(|(_, f)| PathBuf::from(f)));
+    // Each plot as PNG and, where drawn beside it, SVG; the pre-crash records' plots too.
+    let pre_crash = report
+        .worst_events
+        .iter()
+        .filter_map(|e| e.pre_crash.as_ref().and_then(|r| r.plot.clone()));
+    for png in plots.iter().map(|(_, f)| f.clone()).chain(pre_crash) {
+        let svg = Path::new(&png).with_extension("svg");
+        written.files.push(PathBuf::from(&png));
+        if out.join(&svg).is_file() {
+            written.files.push(svg);
+        }
+    }
     let mut put = |name: &str, text: String| -> Result<(), ReportError> {
         let p = out.join(name);
         std::fs::write(&p, text).map_err(|e| io(&p, e))?;
