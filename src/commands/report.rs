@@ -220,8 +220,7 @@ fn pre_crash_records(
     }
     let plots = out.join("plots");
     if draw {
-        std::fs::create_dir_all(&plots)
-            .with_context(|| format!("creating {}", plots.display()))?;
+        std::fs::create_dir_all(&plots).with_context(|| format!("creating {}", plots.display()))?;
     }
     let plots = draw.then_some(plots.as_path());
     let events = &report.worst_events;
@@ -289,7 +288,10 @@ impl ScanReading {
         }
         let settings = scan.map(|s| &s.settings);
         Ok(ScanReading {
-            conditioning: field(settings.and_then(|v| v.get("conditioning")), "settings.conditioning")?,
+            conditioning: field(
+                settings.and_then(|v| v.get("conditioning")),
+                "settings.conditioning",
+            )?,
             contact: field(settings.and_then(|v| v.get("contact")), "settings.contact")?,
             fault: field(scan.map(|s| &s.fault_config), "fault_config")?,
         })
@@ -320,8 +322,8 @@ fn pre_crash_record(
     s.actor = Some(e.other_id);
     s.counterfactuals = false;
     // The record needs the collision, not the alerts: any scorer finds the same contacts.
-    let q = query(frame, &e.log, &mlcp_scan::TtcRule::default(), &s)
-        .map_err(|err| err.to_string())?;
+    let q =
+        query(frame, &e.log, &mlcp_scan::TtcRule::default(), &s).map_err(|err| err.to_string())?;
     let rec = q
         .pre_crash
         .filter(|r| (r.impact_t - e.start_t).abs() <= 0.05)

@@ -351,7 +351,13 @@ fn worst_collisions_carry_their_pre_crash_record() {
     // JSON alone: the records without their plots.
     report_ok(
         &w,
-        &[scan.to_str().unwrap(), "--format", "json", "--out", "rep-json"],
+        &[
+            scan.to_str().unwrap(),
+            "--format",
+            "json",
+            "--out",
+            "rep-json",
+        ],
     );
     let rj = json(&w.path("rep-json/report.json"));
     let with_record: Vec<_> = rj["worst_events"]

@@ -145,7 +145,10 @@ fn forest_row(
             let fit_part = train.subset(|i| parts[i] == Part::Train);
             let tune_part = train.subset(|i| parts[i] != Part::Train);
             let (forest, _) = timed_fit(&fit_part, p)?;
-            Some(best_f1_share(&forest.score_rows(&tune_part.x), &tune_part.y))
+            Some(best_f1_share(
+                &forest.score_rows(&tune_part.x),
+                &tune_part.y,
+            ))
         }
         false => None,
     };
@@ -453,7 +456,10 @@ fn pool_runs(mut runs: Vec<Vec<ModelRow>>) -> Vec<ModelRow> {
                 metrics: Metrics::pooled(&metrics),
                 train_time_s: times.iter().sum::<f64>() / times.len() as f64,
                 note: of[0].note.clone(),
-                f1_splits: of.iter().flat_map(|r| r.f1_splits.iter().copied()).collect(),
+                f1_splits: of
+                    .iter()
+                    .flat_map(|r| r.f1_splits.iter().copied())
+                    .collect(),
                 by_path_type: pool_types(of.iter().map(|r| r.by_path_type.as_slice())),
             }
         })

@@ -284,7 +284,10 @@ mod tests {
             rows: vec![row("RF", &[true, false, true, false])],
         };
         let md = table1_markdown(&t);
-        assert!(md.contains("| RF | 1.000 | 1.000 | 1.000 | 1.000 |"), "{md}");
+        assert!(
+            md.contains("| RF | 1.000 | 1.000 | 1.000 | 1.000 |"),
+            "{md}"
+        );
         t.splits = 3;
         t.rows[0].f1_splits = vec![0.9, 1.0, 0.95];
         let md = table1_markdown(&t);
