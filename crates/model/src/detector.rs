@@ -115,6 +115,16 @@ impl Detector {
         }
     }
 
+    /// [`score_rows`](Self::score_rows) where a score is at least `level`; below `level`
+    /// (not necessarily the score) elsewhere: a forest stops walking its trees once they cannot
+    /// reach `level`. Other detectors score exactly.
+    pub fn score_rows_above(&self, rows: &[f64], n_features: usize, level: f64) -> Vec<f64> {
+        match self {
+            Detector::Forest { compiled, .. } => compiled.score_rows_above(rows, level),
+            _ => self.score_rows(rows, n_features),
+        }
+    }
+
     /// The score of one window.
     pub fn score(&self, window: &[f64]) -> f64 {
         match self {

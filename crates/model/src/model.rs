@@ -228,6 +228,16 @@ impl Mlcp {
             .unwrap_or_else(|_| vec![f64::NAN; rows.len() / n_features.max(1)])
     }
 
+    /// [`score_batch`](Self::score_batch) where a score is at least `level`, and a value below
+    /// `level` (not necessarily the score) elsewhere: what deciding alerts at `level` needs, at
+    /// about half the cost in calm traffic.
+    pub fn score_batch_above(&self, rows: &[f64], n_features: usize, level: f64) -> Vec<f64> {
+        if n_features != self.spec.n_features() || rows.len() % n_features.max(1) != 0 {
+            return vec![f64::NAN; rows.len() / n_features.max(1)];
+        }
+        self.detector.score_rows_above(rows, n_features, level)
+    }
+
     /// Scores of row-major windows; errors when the shape does not fit the model.
     pub fn try_score_batch(&self, rows: &[f64], n_features: usize) -> Result<Vec<f64>, ModelError> {
         let model = self.spec.n_features();

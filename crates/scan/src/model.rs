@@ -78,6 +78,10 @@ impl WindowScorer for MlcpScorer {
         out.clear();
         out.extend(self.model.score_batch(rows, self.n_features()));
     }
+    fn score_batch_above(&self, rows: &[f64], level: f64, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.model.score_batch_above(rows, self.n_features(), level));
+    }
     fn threshold(&self) -> f64 {
         self.model.threshold()
     }

@@ -284,14 +284,43 @@ impl WindowScorer for OrTtc {
     }
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>) {
         let mut sources = Vec::with_capacity(rows.len() / self.n_features());
-        self.score_batch_sources(rows, f64::INFINITY, out, &mut sources);
+        self.union_scores(rows, f64::INFINITY, None, out, &mut sources);
+    }
+    fn score_batch_above(&self, rows: &[f64], level: f64, out: &mut Vec<f64>) {
+        let mut sources = Vec::with_capacity(rows.len() / self.n_features());
+        self.union_scores(rows, level, Some(level), out, &mut sources);
     }
     /// The model's scores, raised to 1 where the TTC rule fires; each window's source says
-    /// which of the two put it at or above `level`.
+    /// which of the two put it at or above `level`. The model's scores below `level` are not
+    /// exact.
     fn score_batch_sources(
         &self,
         rows: &[f64],
         level: f64,
+        out: &mut Vec<f64>,
+        sources: &mut Vec<Source>,
+    ) {
+        self.union_scores(rows, level, Some(level), out, sources);
+    }
+    fn threshold(&self) -> f64 {
+        self.threshold.unwrap_or_else(|| self.inner.threshold())
+    }
+    fn alert_level(&self, p: f64) -> f64 {
+        self.inner.alert_level(p)
+    }
+    fn union_parts(&self) -> Option<(&dyn WindowScorer, f64, TtcRule)> {
+        Some((self.inner.as_ref(), self.threshold(), self.ttc))
+    }
+}
+
+impl OrTtc {
+    /// The union's scores and sources at `level`; the model part scored exactly where
+    /// `model_level` is `None`, else exactly only at or above it.
+    fn union_scores(
+        &self,
+        rows: &[f64],
+        level: f64,
+        model_level: Option<f64>,
         out: &mut Vec<f64>,
         sources: &mut Vec<Source>,
     ) {
@@ -302,7 +331,10 @@ impl WindowScorer for OrTtc {
             for row in rows.chunks_exact(nf + 2) {
                 model.extend_from_slice(&row[..nf]);
             }
-            self.inner.score_batch(&model, out);
+            match model_level {
+                Some(l) => self.inner.score_batch_above(&model, l, out),
+                None => self.inner.score_batch(&model, out),
+            }
         });
         sources.clear();
         for (score, row) in out.iter_mut().zip(rows.chunks_exact(nf + 2)) {
@@ -320,15 +352,6 @@ impl WindowScorer for OrTtc {
             }
             sources.push(src);
         }
-    }
-    fn threshold(&self) -> f64 {
-        self.threshold.unwrap_or_else(|| self.inner.threshold())
-    }
-    fn alert_level(&self, p: f64) -> f64 {
-        self.inner.alert_level(p)
-    }
-    fn union_parts(&self) -> Option<(&dyn WindowScorer, f64, TtcRule)> {
-        Some((self.inner.as_ref(), self.threshold(), self.ttc))
     }
 }
 

@@ -64,6 +64,13 @@ pub trait WindowScorer: Send + Sync {
     }
     /// Scores `rows` (row-major, `n_features()` wide) into `out` (cleared first).
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>);
+    /// [`WindowScorer::score_batch`] where a score is at least `level`; elsewhere any value
+    /// below `level` (deciding alerts needs no more, and a forest can stop early). The
+    /// default scores exactly.
+    fn score_batch_above(&self, rows: &[f64], level: f64, out: &mut Vec<f64>) {
+        let _ = level;
+        self.score_batch(rows, out);
+    }
     /// The scorer's own alert threshold, in its own rule (the MLCP: alert when the vote share is
     /// strictly above it).
     fn threshold(&self) -> f64;
@@ -83,10 +90,10 @@ pub trait WindowScorer: Send + Sync {
     fn source(&self) -> Source {
         Source::MODEL
     }
-    /// [`WindowScorer::score_batch`], and in `sources` (cleared first) which rules put each
-    /// window at or above `level` (the scan's alert level): [`WindowScorer::source`] for the
-    /// windows that alert, [`Source::NONE`] for the rest. A union ([`super::OrTtc`]) says which
-    /// of its two rules fired.
+    /// [`WindowScorer::score_batch_above`] at `level` (the scan's alert level: scores below it
+    /// are not exact), and in `sources` (cleared first) which rules put each window at or
+    /// above `level`: [`WindowScorer::source`] for the windows that alert, [`Source::NONE`]
+    /// for the rest. A union ([`super::OrTtc`]) says which of its two rules fired.
     fn score_batch_sources(
         &self,
         rows: &[f64],
@@ -94,7 +101,7 @@ pub trait WindowScorer: Send + Sync {
         out: &mut Vec<f64>,
         sources: &mut Vec<Source>,
     ) {
-        self.score_batch(rows, out);
+        self.score_batch_above(rows, level, out);
         let own = self.source();
         sources.clear();
         sources.extend(
