@@ -77,11 +77,57 @@ fn main() {
     match dispatch(&ctx, &cli.command) {
         Ok(outcome) => std::process::exit(outcome.exit_code()),
         Err(e) => {
-            eprintln!("error: {e}");
-            for cause in e.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+            for line in error_lines(e.chain().map(|c| c.to_string())) {
+                eprintln!("{line}");
             }
             std::process::exit(1);
         }
+    }
+}
+
+/// An error and its causes as printed: `error: …`, then `  caused by: …` for each cause whose
+/// text the line before does not already hold (many errors name the file and then repeat their
+/// source's message).
+fn error_lines(chain: impl Iterator<Item = String>) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut last = String::new();
+    for (i, msg) in chain.enumerate() {
+        if i > 0 && last.contains(&msg) {
+            continue;
+        }
+        lines.push(if i == 0 {
+            format!("error: {msg}")
+        } else {
+            format!("  caused by: {msg}")
+        });
+        last = msg;
+    }
+    lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_lines;
+
+    #[test]
+    fn causes_already_in_the_message_are_not_repeated() {
+        let chain = [
+            "reading the log",
+            "a.csv: cannot read the file: No such file (os error 2)",
+            "cannot read the file: No such file (os error 2)",
+            "No such file (os error 2)",
+        ];
+        assert_eq!(
+            error_lines(chain.iter().map(|s| s.to_string())),
+            [
+                "error: reading the log",
+                "  caused by: a.csv: cannot read the file: No such file (os error 2)"
+            ]
+        );
+        let chain = ["writing out.csv", "disk full"];
+        assert_eq!(
+            error_lines(chain.iter().map(|s| s.to_string())),
+            ["error: writing out.csv", "  caused by: disk full"]
+        );
     }
 }

@@ -404,6 +404,21 @@ pub fn write_pre_crash_plot(
 
 type Pick = fn(&super::precrash::PreCrashRow) -> (Option<f64>, Option<f64>);
 
+/// The y range of values spanning `lo..hi` (infinite when there are none): 8 % padding, and
+/// at least `min_span` wide around their middle.
+fn padded_range(lo: f64, hi: f64, min_span: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (-0.5 * min_span, 0.5 * min_span);
+    }
+    let pad = 0.08 * (hi - lo);
+    let (lo, hi) = (lo - pad, hi + pad);
+    if hi - lo >= min_span {
+        return (lo, hi);
+    }
+    let mid = 0.5 * (lo + hi);
+    (mid - 0.5 * min_span, mid + 0.5 * min_span)
+}
+
 fn draw_pre_crash<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     rec: &super::precrash::PreCrashRecord,
@@ -412,23 +427,25 @@ fn draw_pre_crash<DB: DrawingBackend>(
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
     let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
-    let panels: [(&str, Pick); 4] = [
-        ("speed (m/s)", |r| {
+    // Each panel's smallest y span, so that tracker noise of millimetres or hundredths of a
+    // m/s² is drawn as the flat line it is, not as weaving or jerking.
+    let panels: [(&str, f64, Pick); 4] = [
+        ("speed (m/s)", 2.0, |r| {
             (Some(r.speed_mps), Some(r.raw_speed_mps))
         }),
-        ("acceleration along heading (m/s²)", |r| {
+        ("acceleration along heading (m/s²)", 2.0, |r| {
             (Some(r.accel_mps2), r.raw_accel_mps2)
         }),
-        ("yaw rate (rad/s)", |r| {
+        ("yaw rate (rad/s)", 0.1, |r| {
             (r.yaw_rate_radps, r.raw_yaw_rate_radps)
         }),
-        ("offset from lane centre (m, + left)", |r| {
+        ("offset from lane centre (m, + left)", 1.0, |r| {
             (Some(r.lane_offset_m), Some(r.raw_lane_offset_m))
         }),
     ];
     let areas = root.split_evenly((4, 1));
     let t0 = -rec.record_s;
-    for (k, (area, (label, pick))) in areas.iter().zip(panels).enumerate() {
+    for (k, (area, (label, min_span, pick))) in areas.iter().zip(panels).enumerate() {
         let vals: Vec<f64> = rec
             .vehicles
             .iter()
@@ -445,14 +462,7 @@ fn draw_pre_crash<DB: DrawingBackend>(
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
                 (l.min(v), h.max(v))
             });
-        let (lo, hi) = if lo.is_finite() && hi > lo {
-            let pad = 0.08 * (hi - lo);
-            (lo - pad, hi + pad)
-        } else if lo.is_finite() {
-            (lo - 1.0, lo + 1.0)
-        } else {
-            (-1.0, 1.0)
-        };
+        let (lo, hi) = padded_range(lo, hi, min_span);
         let mut chart = ChartBuilder::on(area)
             .margin(8)
             .x_label_area_size(35)
@@ -488,7 +498,12 @@ fn draw_pre_crash<DB: DrawingBackend>(
                 .draw_series(DashedLineSeries::new(raw, 5, 4, c.mix(0.7).stroke_width(1)))
                 .map_err(e)?
                 .label(format!("{who} {} recorded", v.actor_id))
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.mix(0.7)));
+                .legend(move |(x, y)| {
+                    // Dashed, as the curve is.
+                    EmptyElement::at((x, y))
+                        + PathElement::new([(0, 0), (7, 0)], c.mix(0.7))
+                        + PathElement::new([(11, 0), (18, 0)], c.mix(0.7))
+                });
             if let Some(t) = v.braking_onset_t {
                 let x = t - rec.impact_t;
                 chart
@@ -506,4 +521,25 @@ fn draw_pre_crash<DB: DrawingBackend>(
         }
     }
     root.present().map_err(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::padded_range;
+
+    #[test]
+    fn ranges_are_padded_and_never_narrower_than_the_panel_minimum() {
+        // Millimetres of lane-offset noise: drawn on a 1 m span around their middle.
+        let (lo, hi) = padded_range(0.101, 0.104, 1.0);
+        assert!((hi - lo - 1.0).abs() < 1e-12 && (lo + hi - 0.205).abs() < 1e-9);
+        // A wide range: 8 % padding each side.
+        let (lo, hi) = padded_range(0.0, 10.0, 1.0);
+        assert!((lo + 0.8).abs() < 1e-12 && (hi - 10.8).abs() < 1e-12);
+        // One value, or none.
+        assert_eq!(padded_range(3.0, 3.0, 2.0), (2.0, 4.0));
+        assert_eq!(
+            padded_range(f64::INFINITY, f64::NEG_INFINITY, 2.0),
+            (-1.0, 1.0)
+        );
+    }
 }
