@@ -404,6 +404,28 @@ pub fn write_pre_crash_plot(
 
 type Pick = fn(&super::precrash::PreCrashRow) -> (Option<f64>, Option<f64>);
 
+/// Decimals for the ticks of an axis spanning `span`: about ten ticks, each readable.
+fn tick_decimals(span: f64) -> usize {
+    if span >= 20.0 {
+        0
+    } else if span >= 1.0 {
+        1
+    } else if span >= 0.1 {
+        2
+    } else {
+        3
+    }
+}
+
+/// A tick label with `decimals` decimals; one that rounds to zero reads "0", not "-0".
+fn tick(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
 /// The y range of values spanning `lo..hi` (infinite when there are none): 8 % padding, and
 /// at least `min_span` wide around their middle.
 fn padded_range(lo: f64, hi: f64, min_span: f64) -> (f64, f64) {
@@ -469,10 +491,12 @@ fn draw_pre_crash<DB: DrawingBackend>(
             .y_label_area_size(60)
             .build_cartesian_2d(t0..0.0, lo..hi)
             .map_err(e)?;
+        let decimals = tick_decimals(hi - lo);
         chart
             .configure_mesh()
             .x_desc("time to impact (s)")
             .y_desc(label)
+            .y_label_formatter(&|v| tick(*v, decimals))
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(e)?;
@@ -526,6 +550,16 @@ fn draw_pre_crash<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::padded_range;
+
+    #[test]
+    fn ticks_never_read_minus_zero() {
+        use super::{tick, tick_decimals};
+        assert_eq!(tick(-0.0001, 1), "0.0");
+        assert_eq!(tick(-0.26, 1), "-0.3");
+        assert_eq!(tick(0.013, tick_decimals(0.05)), "0.013");
+        assert_eq!(tick(0.01, tick_decimals(0.1)), "0.01");
+        assert_eq!(tick(25.0, tick_decimals(30.0)), "25");
+    }
 
     #[test]
     fn ranges_are_padded_and_never_narrower_than_the_panel_minimum() {
