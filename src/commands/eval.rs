@@ -140,19 +140,20 @@ pub struct EvalArgs {
     /// feature always leave it out).
     #[arg(long)]
     pub no_lstm: bool,
-    /// Table I on this many grouped splits (split seeds `--seed`, `--seed` + 1, ...): the
-    /// counts summed over them, each split's F1 beside (one split of a paper-sized set moves
-    /// F1 by about ±0.02).
+    /// `table1` (and `all`'s Table I): score this many grouped splits (split seeds `--seed`,
+    /// `--seed` + 1, ...), the counts summed over them, each split's F1 beside (on a
+    /// paper-sized set one split's F1 ranges over several hundredths).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub splits: usize,
-    /// The per-step features the learned models (forests, SVMs, LSTM) see, comma-separated
-    /// (e.g. `rel_x,rel_y,rel_vx,rel_vy,rel_ax,rel_ay`; an unknown name lists them all);
-    /// default all. The TTC and RSS rules read the full window.
+    /// Every experiment but `transfer` and `real-traffic`: the per-step features the learned
+    /// models (forests, SVMs, LSTM) see, comma-separated (e.g.
+    /// `rel_x,rel_y,rel_vx,rel_vy,rel_ax,rel_ay`; an unknown name lists them all); default all.
+    /// The TTC and RSS rules read the full window.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub learned_features: Option<Vec<String>>,
-    /// Our forest alerts above the vote share with the best F1 on a batch-grouped quarter of
-    /// the training windows (fitted on the rest first, then refitted on all), not above one
-    /// half.
+    /// `table1` and `lead-time`: our forest alerts above the vote share with the best F1 on a
+    /// batch-grouped quarter of the training windows (fitted on the rest first, then refitted
+    /// on all), not above one half.
     #[arg(long)]
     pub tuned_vote: bool,
 }
@@ -160,8 +161,15 @@ pub struct EvalArgs {
 /// Indices of `names` among the spec's step features; an unknown name is an error listing
 /// the known ones.
 fn step_columns(spec: &FeatureSpec, names: &[String]) -> anyhow::Result<Vec<usize>> {
-    if names.is_empty() {
-        anyhow::bail!("--learned-features needs at least one feature name");
+    if names.is_empty() || names.iter().any(|n| n.trim().is_empty()) {
+        anyhow::bail!("--learned-features: an empty feature name (give names separated by commas, e.g. rel_x,rel_y)");
+    }
+    if let Some(n) = names
+        .iter()
+        .enumerate()
+        .find_map(|(i, n)| names[..i].iter().any(|m| m.trim() == n.trim()).then_some(n))
+    {
+        anyhow::bail!("--learned-features names `{}` twice", n.trim());
     }
     names
         .iter()
@@ -229,6 +237,17 @@ fn setup(args: &EvalArgs) -> anyhow::Result<(FeatureSpec, Lineup, Option<Mlcp>)>
     if args.splits == 0 {
         anyhow::bail!("--splits must be at least 1");
     }
+    if args.splits > 1 && !matches!(args.experiment, Experiment::Table1 | Experiment::All) {
+        anyhow::bail!("--splits is for Table I (`--experiment table1` or `all`)");
+    }
+    if args.tuned_vote
+        && matches!(
+            args.experiment,
+            Experiment::Rudimentary | Experiment::Variants
+        )
+    {
+        anyhow::bail!("--tuned-vote is for `table1` and `lead-time` (rudimentary and variant paths use the majority vote, as the paper)");
+    }
     Ok((spec, lineup, model))
 }
 
@@ -242,22 +261,35 @@ fn run_table1_sets(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_default();
-    let mut tables = Vec::with_capacity(args.data.len());
+    // Every set is read and checked before anything is fitted; the same set twice would count
+    // its splits twice.
+    let mut seen = Vec::with_capacity(args.data.len());
+    let mut all_paths = Vec::with_capacity(args.data.len());
     for data in &args.data {
-        let paths = read_paths(data)?;
+        let canon = std::fs::canonicalize(data)
+            .with_context(|| format!("--data {}: cannot open the folder", data.display()))?;
+        if seen.contains(&canon) {
+            anyhow::bail!("--data {} is given twice", data.display());
+        }
+        seen.push(canon);
+        all_paths.push(read_paths(data)?);
+    }
+    let mut tables = Vec::with_capacity(args.data.len());
+    for (data, paths) in args.data.iter().zip(all_paths) {
         let pb = ctx.progress(paths.len() as u64, "windows");
         let tick = || pb.inc(1);
         let mut sets = build_windows(data, &paths, &spec, &[args.lead], &tick)?;
         pb.finish_and_clear();
         let set = sets.swap_remove(0);
         ctx.note(format!(
-            "{}: {} paths, {} windows at X = {} s ({} skipped); Table I on {} splits",
+            "{}: {} paths, {} windows at X = {} s ({} skipped); Table I on {} split{}",
             data.display(),
             paths.len(),
             set.len(),
             args.lead,
             set.skipped,
-            args.splits
+            args.splits,
+            if args.splits == 1 { "" } else { "s" }
         ));
         tables.push(table1(
             &spec,

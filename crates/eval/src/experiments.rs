@@ -68,6 +68,9 @@ pub struct Table1 {
     pub train_windows: usize,
     /// Test windows per split (mean over the splits).
     pub test_windows: usize,
+    /// The per-step features the learned models saw ([`Lineup::learned_features`]); empty:
+    /// all of them.
+    pub learned_features: Vec<String>,
     pub rows: Vec<ModelRow>,
 }
 
@@ -388,9 +391,16 @@ pub fn table1(
         }
         runs.push(rows);
     }
+    let learned_features = lineup
+        .learned_features
+        .iter()
+        .flatten()
+        .filter_map(|&i| spec.step_features.get(i).cloned())
+        .collect();
     Ok(Table1 {
         lead_s: set.lead_s,
         sets: 1,
+        learned_features,
         splits,
         train_windows: (n_train as f64 / splits as f64).round() as usize,
         test_windows: (n_test as f64 / splits as f64).round() as usize,
@@ -410,7 +420,9 @@ pub fn pool_tables(tables: Vec<Table1>) -> Option<Table1> {
     };
     let (train_windows, test_windows) = (mean(|t| t.train_windows), mean(|t| t.test_windows));
     let sets = tables.iter().map(|t| t.sets).sum();
+    let learned_features = first.learned_features.clone();
     Some(Table1 {
+        learned_features,
         lead_s,
         sets,
         splits,

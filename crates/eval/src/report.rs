@@ -43,6 +43,14 @@ pub fn table1_markdown(t: &Table1) -> String {
             t.lead_s, t.train_windows, t.test_windows
         )
     };
+    if !t.learned_features.is_empty() {
+        let _ = writeln!(
+            s,
+            "The learned models see {} per-step features: {}; the TTC and RSS rules read the whole window.\n",
+            t.learned_features.len(),
+            t.learned_features.join(", ")
+        );
+    }
     s.push_str("| classifier | recall | precision | F1 | F1 per split: mean [min, max] | balanced acc. | ROC-AUC | TP | FP | TN | FN | training time (s) | notes |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &t.rows {
         let m = &r.metrics;
@@ -279,6 +287,7 @@ mod tests {
             lead_s: 1.0,
             sets: 1,
             splits: 1,
+            learned_features: Vec::new(),
             train_windows: 8,
             test_windows: 4,
             rows: vec![row("RF", &[true, false, true, false])],
@@ -290,8 +299,13 @@ mod tests {
         );
         t.splits = 3;
         t.rows[0].f1_splits = vec![0.9, 1.0, 0.95];
+        t.learned_features = vec!["rel_x".into(), "rel_y".into()];
         let md = table1_markdown(&t);
         assert!(md.contains("3 grouped splits"), "{md}");
+        assert!(
+            md.contains("see 2 per-step features: rel_x, rel_y;"),
+            "{md}"
+        );
         assert!(md.contains("| 1.000 | 0.950 [0.900, 1.000] |"), "{md}");
         assert!(
             md.contains("| – |"),
