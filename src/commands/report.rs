@@ -255,10 +255,14 @@ fn pre_crash_records(
         let e = &mut report.worst_events[k];
         match r {
             Ok(rec) => e.pre_crash = Some(rec),
-            Err(m) => notes.push(format!(
-                "no pre-crash record for worst event #{} ({}, event {}): {m}",
-                e.rank, e.log, e.event
-            )),
+            Err(m) => {
+                // Reading errors name the log already.
+                let m = m.strip_prefix(&format!("{}: ", e.log)).unwrap_or(&m);
+                notes.push(format!(
+                    "no pre-crash record for worst event #{} ({}, event {}): {m}",
+                    e.rank, e.log, e.event
+                ))
+            }
         }
     }
     Ok(notes)

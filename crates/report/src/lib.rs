@@ -51,7 +51,9 @@ use thiserror::Error;
 /// Why a report cannot be made.
 #[derive(Debug, Error)]
 pub enum ReportError {
-    #[error("{dir} is not a scan output folder: {missing} not found (run `mlcp-audit scan --out DIR` first)")]
+    #[error(
+        "{dir} is not a scan output folder: {missing} (run `mlcp-audit scan --out DIR` first)"
+    )]
     NotAScan { dir: PathBuf, missing: String },
     #[error("{path}: {message}")]
     Io { path: PathBuf, message: String },

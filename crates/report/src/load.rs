@@ -318,7 +318,7 @@ fn read_events_df(dir: &Path) -> Result<(DataFrame, PathBuf), ReportError> {
     if !csv.exists() {
         return Err(ReportError::NotAScan {
             dir: dir.to_path_buf(),
-            missing: "events.parquet or events.csv".into(),
+            missing: "events.parquet or events.csv not found".into(),
         });
     }
     let df = read_csv_text(&csv)?;
@@ -416,14 +416,14 @@ pub fn load_scans(dirs: &[PathBuf]) -> Result<ScanSet, ReportError> {
         if !dir.is_dir() {
             return Err(ReportError::NotAScan {
                 dir: dir.clone(),
-                missing: "the folder itself".into(),
+                missing: "no such folder".into(),
             });
         }
         for f in ["logs.csv", "summary.json"] {
             if !dir.join(f).exists() {
                 return Err(ReportError::NotAScan {
                     dir: dir.clone(),
-                    missing: f.into(),
+                    missing: format!("{f} not found"),
                 });
             }
         }
