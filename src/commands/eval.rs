@@ -256,11 +256,7 @@ fn run_table1_sets(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
     let (spec, lineup, model) = setup(args)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let name = args
-        .model
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default();
+    let name = model_label(args);
     // Every set is read and checked before anything is fitted; the same set twice would count
     // its splits twice.
     let mut seen = Vec::with_capacity(args.data.len());
@@ -301,11 +297,7 @@ fn run_table1_sets(ctx: &Ctx, args: &EvalArgs) -> anyhow::Result<Outcome> {
         )?);
     }
     let t = mlcp_eval::experiments::pool_tables(tables).context("no data sets")?;
-    let md = report::table1_markdown(&t);
-    write(&args.out, "table1.md", &md)?;
-    let rows: Vec<(f64, &_)> = t.rows.iter().map(|r| (t.lead_s, r)).collect();
-    write(&args.out, "table1.csv", &report::rows_csv(&rows))?;
-    print!("{md}");
+    write_table1(args, &t)?;
     ctx.note(format!("reports in {}", args.out.display()));
     Ok(Outcome::CLEAN)
 }
@@ -424,11 +416,7 @@ fn run_table1(
     model: Option<&Mlcp>,
 ) -> anyhow::Result<()> {
     ctx.note("Table I: fitting forest(s), SVM, TTC rule; RSS rule");
-    let name = args
-        .model
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default();
+    let name = model_label(args);
     let t = table1(
         spec,
         lineup,
@@ -437,7 +425,20 @@ fn run_table1(
         model.map(|m| (name.as_str(), m)),
         args.splits,
     )?;
-    let md = report::table1_markdown(&t);
+    write_table1(args, &t)
+}
+
+/// `--model` as Table I names its row.
+fn model_label(args: &EvalArgs) -> String {
+    args.model
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default()
+}
+
+/// Table I as `table1.md` and `table1.csv` in `--out`, and the Markdown on stdout.
+fn write_table1(args: &EvalArgs, t: &mlcp_eval::experiments::Table1) -> anyhow::Result<()> {
+    let md = report::table1_markdown(t);
     write(&args.out, "table1.md", &md)?;
     let rows: Vec<(f64, &_)> = t.rows.iter().map(|r| (t.lead_s, r)).collect();
     write(&args.out, "table1.csv", &report::rows_csv(&rows))?;

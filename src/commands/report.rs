@@ -235,9 +235,10 @@ fn pre_crash_records(
                 };
                 // The path as the scan was given it (relative ones from the folder `report`
                 // runs in).
+                // The note names the log; the error says why.
                 mlcp_storage::input::read_location(&first.log, &opts)
                     .map(|log| (how, log))
-                    .map_err(|err| err.to_string())
+                    .map_err(|err| err.kind.to_string())
             });
             g.iter()
                 .map(|&k| {
@@ -255,14 +256,10 @@ fn pre_crash_records(
         let e = &mut report.worst_events[k];
         match r {
             Ok(rec) => e.pre_crash = Some(rec),
-            Err(m) => {
-                // Reading errors name the log already.
-                let m = m.strip_prefix(&format!("{}: ", e.log)).unwrap_or(&m);
-                notes.push(format!(
-                    "no pre-crash record for worst event #{} ({}, event {}): {m}",
-                    e.rank, e.log, e.event
-                ))
-            }
+            Err(m) => notes.push(format!(
+                "no pre-crash record for worst event #{} ({}, event {}): {m}",
+                e.rank, e.log, e.event
+            )),
         }
     }
     Ok(notes)

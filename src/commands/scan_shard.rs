@@ -294,9 +294,7 @@ impl Job<'_> {
                     .unwrap_or_else(|p| p.into_inner())
                     .add(&r.phases);
                 let status = r.row.status.clone();
-                if status == "error" {
-                    log::warn!("{}: not scanned: {}", r.row.log, r.row.error);
-                }
+                super::scan::warn_failed(std::slice::from_ref(&r.row));
                 let error = (!r.row.error.is_empty()).then(|| r.row.error.clone());
                 let frames = [
                     events_frame_detailed(&r.events, Some(&r.details))?,

@@ -30,6 +30,25 @@ pub struct ModelRow {
     pub by_path_type: Vec<TypeErrors>,
 }
 
+impl ModelRow {
+    /// A row of one test split.
+    pub fn new(
+        model: impl Into<String>,
+        metrics: Metrics,
+        train_time_s: f64,
+        note: String,
+    ) -> Self {
+        ModelRow {
+            model: model.into(),
+            f1_splits: vec![metrics.f1],
+            metrics,
+            train_time_s,
+            note,
+            by_path_type: Vec::new(),
+        }
+    }
+}
+
 /// How one path type's test windows fared.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TypeErrors {
@@ -142,19 +161,18 @@ fn forest_row(
     test: &WindowSet,
 ) -> Result<ModelRow, ModelError> {
     let t0 = Instant::now();
-    let share = match tuned {
-        true => {
+    let share = tuned
+        .then(|| {
             let parts = split_windows(paths, train, [0.75, 0.25, 0.0], p.seed);
             let fit_part = train.subset(|i| parts[i] == Part::Train);
             let tune_part = train.subset(|i| parts[i] != Part::Train);
             let (forest, _) = timed_fit(&fit_part, p)?;
-            Some(best_f1_share(
+            Ok::<_, ModelError>(best_f1_share(
                 &forest.score_rows(&tune_part.x),
                 &tune_part.y,
             ))
-        }
-        false => None,
-    };
+        })
+        .transpose()?;
     let (forest, _) = timed_fit(train, p)?;
     let t = t0.elapsed().as_secs_f64();
     let scores = forest.score_rows(&test.x);
@@ -167,12 +185,13 @@ fn forest_row(
     let thr = share.unwrap_or(0.5);
     let pred: Vec<bool> = scores.iter().map(|&v| v > thr).collect();
     Ok(ModelRow {
-        model: name.into(),
-        metrics: Metrics::from_predictions(&pred, &test.y, Some(&scores)),
-        train_time_s: t,
-        note: format!("{} trees, max depth {}, {vote}", p.n_trees, p.max_depth),
-        f1_splits: Vec::new(),
         by_path_type: type_errors(paths, test, &pred),
+        ..ModelRow::new(
+            name,
+            Metrics::from_predictions(&pred, &test.y, Some(&scores)),
+            t,
+            format!("{} trees, max depth {}, {vote}", p.n_trees, p.max_depth),
+        )
     })
 }
 
@@ -189,18 +208,16 @@ fn dtw_svm_row(
     let d = svm.decide(&test.x);
     let per_s = test.len() as f64 / t0.elapsed().as_secs_f64().max(1e-9);
     let r = &svm.report;
-    Ok(ModelRow {
-        model: "SVM (smartcore SVC, DTW kernel)".into(),
-        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+    Ok(ModelRow::new(
+        "SVM (smartcore SVC, DTW kernel)",
+        Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
         train_time_s,
-        note: format!(
+        format!(
             "exp(-gamma DTW), Sakoe-Chiba band {} steps, symmetric2, normalised by n + m, step features standardised on train; C = {}, gamma = {:.3} (1 / median DTW), {} of {} train windows, {} support vectors; Gram sample of {}: eigenvalues {:.3}..{:.3}, {} negative ({:.1}% of the positive mass), not repaired; inference {:.0} windows/s",
             p.band, p.c, r.gamma, r.train_windows, train.len(), r.n_support, r.gram_sample,
             r.min_eigenvalue, r.max_eigenvalue, r.negative_eigenvalues, 100.0 * r.negative_mass, per_s
         ),
-        f1_splits: Vec::new(),
-        by_path_type: Vec::new(),
-    })
+    ))
 }
 
 /// Table I / lead-time row of the LSTM: fit on the train windows but a batch-grouped fifth of
@@ -224,17 +241,15 @@ fn lstm_row(
         scores,
     };
     let r = &net.report;
-    Ok(ModelRow {
-        model: "LSTM (candle-nn)".into(),
-        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
-        train_time_s: r.train_time_s,
-        note: format!(
+    Ok(ModelRow::new(
+        "LSTM (candle-nn)",
+        Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+        r.train_time_s,
+        format!(
             "{}; score > 0.5; inference {rate:.0} windows/s",
             net.describe()
         ),
-        f1_splits: Vec::new(),
-        by_path_type: Vec::new(),
-    })
+    ))
 }
 
 #[cfg(not(feature = "lstm"))]
@@ -292,17 +307,15 @@ pub fn compare(
     let svm = SvmModel::fit(&train.x, &train.y, train.n_features, &lineup.svm)?;
     let svm_t = t0.elapsed().as_secs_f64();
     let d = svm.decide(&test.x);
-    rows.push(ModelRow {
-        model: "SVM (linfa-svm, Gaussian kernel)".into(),
-        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
-        train_time_s: svm_t,
-        note: format!(
+    rows.push(ModelRow::new(
+        "SVM (linfa-svm, Gaussian kernel)",
+        Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+        svm_t,
+        format!(
             "standardised flattened window, C = {}, eps = {} x features",
             lineup.svm.c, lineup.svm.eps_per_feature
         ),
-        f1_splits: Vec::new(),
-        by_path_type: Vec::new(),
-    });
+    ));
     if let Some(p) = &lineup.dtw_svm {
         rows.push(dtw_svm_row(step_dim, p, train, test)?);
     }
@@ -314,33 +327,26 @@ pub fn compare(
     let ttc = TtcRule::fit(spec, &train.x, &train.y);
     let ttc_t = t0.elapsed().as_secs_f64();
     let d = ttc.decide(spec, &test.x);
-    rows.push(ModelRow {
-        model: "TTC threshold rule".into(),
-        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
-        train_time_s: ttc_t,
-        note: format!(
+    rows.push(ModelRow::new(
+        "TTC threshold rule",
+        Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+        ttc_t,
+        format!(
             "alert when TTC at the window end < {:.1} s (threshold with the best training F1)",
             ttc.threshold_s
         ),
-        f1_splits: Vec::new(),
-        by_path_type: Vec::new(),
-    });
+    ));
     let d = lineup.rss.decide(spec, &test.x);
     let r = &lineup.rss;
-    rows.push(ModelRow {
-        model: "RSS minimum safe distance".into(),
-        metrics: Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
-        train_time_s: f64::NAN,
-        note: format!(
+    rows.push(ModelRow::new(
+        "RSS minimum safe distance",
+        Metrics::from_predictions(&d.alerts, &test.y, Some(&d.scores)),
+        f64::NAN,
+        format!(
             "dangerous at the window end; rho {} s, a_accel,max {}, a_brake,min {}, a_brake,max {}, lateral a_accel,max {}, a_brake,min {} m/s2, mu {} m",
             r.rho_s, r.a_accel_max, r.a_brake_min, r.a_brake_max, r.a_lat_accel_max, r.a_lat_brake_min, r.mu_m
         ),
-        f1_splits: Vec::new(),
-        by_path_type: Vec::new(),
-    });
-    for r in &mut rows {
-        r.f1_splits = vec![r.metrics.f1];
-    }
+    ));
     Ok(rows)
 }
 
@@ -364,6 +370,9 @@ pub fn table1(
     splits: usize,
 ) -> Result<Table1, ModelError> {
     let splits = splits.max(1);
+    if let Some((_, m)) = model {
+        m.check_spec(spec)?;
+    }
     let mut runs: Vec<Vec<ModelRow>> = Vec::with_capacity(splits);
     let (mut n_train, mut n_test) = (0, 0);
     for k in 0..splits {
@@ -373,21 +382,17 @@ pub fn table1(
         n_test += test.len();
         let mut rows = compare(spec, &lineup, paths, &train, &test)?;
         if let Some((name, m)) = model {
-            m.check_spec(spec)?;
             let scores = m.try_score_batch(&test.x, test.n_features)?;
-            let metrics = Metrics::from_scores(&scores, &test.y, m.threshold());
-            rows.push(ModelRow {
-                model: format!("Model file {name}"),
-                f1_splits: vec![metrics.f1],
-                by_path_type: Vec::new(),
-                metrics,
-                train_time_s: m.card().metrics.train_time_s,
-                note: format!(
+            rows.push(ModelRow::new(
+                format!("Model file {name}"),
+                Metrics::from_scores(&scores, &test.y, m.threshold()),
+                m.card().metrics.train_time_s,
+                format!(
                     "its stored threshold {:.3}; trained on {} (may overlap this test split if trained on other data)",
                     m.threshold(),
                     m.card().data.dir
                 ),
-            });
+            ));
         }
         runs.push(rows);
     }
@@ -575,16 +580,17 @@ mod tests {
     #[test]
     fn pooled_rows_sum_the_splits() {
         let row = |pred: &[bool]| ModelRow {
-            model: "RF".into(),
-            metrics: Metrics::from_predictions(pred, &[1, 0], None),
-            train_time_s: 1.0,
-            note: String::new(),
-            f1_splits: vec![Metrics::from_predictions(pred, &[1, 0], None).f1],
             by_path_type: vec![TypeErrors {
                 path_type: "vanilla".into(),
                 windows: 2,
                 misclassified: usize::from(pred[1]),
             }],
+            ..ModelRow::new(
+                "RF",
+                Metrics::from_predictions(pred, &[1, 0], None),
+                1.0,
+                String::new(),
+            )
         };
         let rows = pool_runs(vec![vec![row(&[true, false])], vec![row(&[true, true])]]);
         assert_eq!(rows.len(), 1);

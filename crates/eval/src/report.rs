@@ -257,14 +257,12 @@ mod tests {
 
     fn row(name: &str, f1_pred: &[bool]) -> ModelRow {
         let y = [1, 0, 1, 0];
-        ModelRow {
-            model: name.into(),
-            metrics: Metrics::from_predictions(f1_pred, &y, None),
-            train_time_s: f64::NAN,
-            note: "a, \"quoted\" note".into(),
-            f1_splits: vec![1.0],
-            by_path_type: Vec::new(),
-        }
+        ModelRow::new(
+            name,
+            Metrics::from_predictions(f1_pred, &y, None),
+            f64::NAN,
+            "a, \"quoted\" note".into(),
+        )
     }
 
     fn points() -> Vec<LeadPoint> {

@@ -114,17 +114,19 @@ impl CompiledForest {
         sum / n
     }
 
-    /// Vote shares of row-major `rows` into `out` (one per row), single-threaded.
-    pub fn score_block(&self, rows: &[f64], out: &mut [f64]) {
-        let nf = self.n_features.max(1);
-        for (o, row) in out.iter_mut().zip(rows.chunks_exact(nf)) {
-            *o = self.score_row(row);
-        }
-    }
-
     /// [`score_rows`](Self::score_rows) where a share is at least `level`, a value below
     /// `level` elsewhere ([`score_row_above`](Self::score_row_above)), in parallel.
     pub fn score_rows_above(&self, rows: &[f64], level: f64) -> Vec<f64> {
+        self.par_rows(rows, |row| self.score_row_above(row, level))
+    }
+
+    /// Vote shares of row-major `rows` (length a multiple of the feature count), in parallel.
+    pub fn score_rows(&self, rows: &[f64]) -> Vec<f64> {
+        self.par_rows(rows, |row| self.score_row(row))
+    }
+
+    /// `score` of every row of row-major `rows`, in parallel blocks of [`BLOCK`] rows.
+    fn par_rows(&self, rows: &[f64], score: impl Fn(&[f64]) -> f64 + Sync) -> Vec<f64> {
         let nf = self.n_features.max(1);
         let n = rows.len() / nf;
         let mut out = vec![0.0; n];
@@ -132,20 +134,9 @@ impl CompiledForest {
             .zip(rows[..n * nf].par_chunks(BLOCK * nf))
             .for_each(|(o, r)| {
                 for (o, row) in o.iter_mut().zip(r.chunks_exact(nf)) {
-                    *o = self.score_row_above(row, level);
+                    *o = score(row);
                 }
             });
-        out
-    }
-
-    /// Vote shares of row-major `rows` (length a multiple of the feature count), in parallel.
-    pub fn score_rows(&self, rows: &[f64]) -> Vec<f64> {
-        let nf = self.n_features.max(1);
-        let n = rows.len() / nf;
-        let mut out = vec![0.0; n];
-        out.par_chunks_mut(BLOCK)
-            .zip(rows[..n * nf].par_chunks(BLOCK * nf))
-            .for_each(|(o, r)| self.score_block(r, o));
         out
     }
 }

@@ -229,17 +229,23 @@ impl Mlcp {
     }
 
     /// [`score_batch`](Self::score_batch) where a score is at least `level`, and a value below
-    /// `level` (not necessarily the score) elsewhere: what deciding alerts at `level` needs, at
-    /// about half the cost in calm traffic.
+    /// `level` (not necessarily the score) elsewhere: what deciding alerts at `level` needs, and
+    /// cheaper where scores stay low (a forest stops once its trees cannot reach `level`).
     pub fn score_batch_above(&self, rows: &[f64], n_features: usize, level: f64) -> Vec<f64> {
-        if n_features != self.spec.n_features() || rows.len() % n_features.max(1) != 0 {
-            return vec![f64::NAN; rows.len() / n_features.max(1)];
+        match self.check_rows(rows, n_features) {
+            Ok(()) => self.detector.score_rows_above(rows, n_features, level),
+            Err(_) => vec![f64::NAN; rows.len() / n_features.max(1)],
         }
-        self.detector.score_rows_above(rows, n_features, level)
     }
 
     /// Scores of row-major windows; errors when the shape does not fit the model.
     pub fn try_score_batch(&self, rows: &[f64], n_features: usize) -> Result<Vec<f64>, ModelError> {
+        self.check_rows(rows, n_features)?;
+        Ok(self.detector.score_rows(rows, n_features))
+    }
+
+    /// Whether row-major `rows` of `n_features` values fit the model.
+    fn check_rows(&self, rows: &[f64], n_features: usize) -> Result<(), ModelError> {
         let model = self.spec.n_features();
         if n_features != model || rows.len() % n_features.max(1) != 0 {
             return Err(ModelError::FeatureCount {
@@ -247,6 +253,6 @@ impl Mlcp {
                 spec: n_features,
             });
         }
-        Ok(self.detector.score_rows(rows, n_features))
+        Ok(())
     }
 }

@@ -417,15 +417,6 @@ fn tick_decimals(span: f64) -> usize {
     }
 }
 
-/// A tick label with `decimals` decimals; one that rounds to zero reads "0", not "-0".
-fn tick(v: f64, decimals: usize) -> String {
-    let s = format!("{v:.decimals$}");
-    match s.strip_prefix('-') {
-        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
-        _ => s,
-    }
-}
-
 /// The y range of values spanning `lo..hi` (infinite when there are none): 8 % padding, and
 /// at least `min_span` wide around their middle.
 fn padded_range(lo: f64, hi: f64, min_span: f64) -> (f64, f64) {
@@ -496,7 +487,7 @@ fn draw_pre_crash<DB: DrawingBackend>(
             .configure_mesh()
             .x_desc("time to impact (s)")
             .y_desc(label)
-            .y_label_formatter(&|v| tick(*v, decimals))
+            .y_label_formatter(&|v| super::precrash::fixed(*v, decimals))
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(e)?;
@@ -553,7 +544,8 @@ mod tests {
 
     #[test]
     fn ticks_never_read_minus_zero() {
-        use super::{tick, tick_decimals};
+        use super::super::precrash::fixed as tick;
+        use super::tick_decimals;
         assert_eq!(tick(-0.0001, 1), "0.0");
         assert_eq!(tick(-0.26, 1), "-0.3");
         assert_eq!(tick(0.013, tick_decimals(0.05)), "0.013");

@@ -137,7 +137,7 @@ pub fn every_half_second(rows: &[PreCrashRow]) -> Vec<&PreCrashRow> {
 }
 
 /// `v` with `p` decimals, a value that rounds to zero as plain zero (not "-0.0").
-fn fixed(v: f64, p: usize) -> String {
+pub(crate) fn fixed(v: f64, p: usize) -> String {
     let s = format!("{v:.p$}");
     if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
         s[1..].to_string()

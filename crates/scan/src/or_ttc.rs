@@ -284,11 +284,11 @@ impl WindowScorer for OrTtc {
     }
     fn score_batch(&self, rows: &[f64], out: &mut Vec<f64>) {
         let mut sources = Vec::with_capacity(rows.len() / self.n_features());
-        self.union_scores(rows, f64::INFINITY, None, out, &mut sources);
+        self.union_scores(rows, f64::INFINITY, f64::NEG_INFINITY, out, &mut sources);
     }
     fn score_batch_above(&self, rows: &[f64], level: f64, out: &mut Vec<f64>) {
         let mut sources = Vec::with_capacity(rows.len() / self.n_features());
-        self.union_scores(rows, level, Some(level), out, &mut sources);
+        self.union_scores(rows, level, level, out, &mut sources);
     }
     /// The model's scores, raised to 1 where the TTC rule fires; each window's source says
     /// which of the two put it at or above `level`. The model's scores below `level` are not
@@ -300,7 +300,7 @@ impl WindowScorer for OrTtc {
         out: &mut Vec<f64>,
         sources: &mut Vec<Source>,
     ) {
-        self.union_scores(rows, level, Some(level), out, sources);
+        self.union_scores(rows, level, level, out, sources);
     }
     fn threshold(&self) -> f64 {
         self.threshold.unwrap_or_else(|| self.inner.threshold())
@@ -314,13 +314,13 @@ impl WindowScorer for OrTtc {
 }
 
 impl OrTtc {
-    /// The union's scores and sources at `level`; the model part scored exactly where
-    /// `model_level` is `None`, else exactly only at or above it.
+    /// The union's scores and sources at `level`; the model part scored exactly at or above
+    /// `model_level` (everywhere at minus infinity).
     fn union_scores(
         &self,
         rows: &[f64],
         level: f64,
-        model_level: Option<f64>,
+        model_level: f64,
         out: &mut Vec<f64>,
         sources: &mut Vec<Source>,
     ) {
@@ -331,10 +331,7 @@ impl OrTtc {
             for row in rows.chunks_exact(nf + 2) {
                 model.extend_from_slice(&row[..nf]);
             }
-            match model_level {
-                Some(l) => self.inner.score_batch_above(&model, l, out),
-                None => self.inner.score_batch(&model, out),
-            }
+            self.inner.score_batch_above(&model, model_level, out);
         });
         sources.clear();
         for (score, row) in out.iter_mut().zip(rows.chunks_exact(nf + 2)) {
